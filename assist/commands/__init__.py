@@ -1,0 +1,1 @@
+"""One module per `dockassist` subcommand; each defines `register(subparsers)` and sets `func`."""
