@@ -1,0 +1,74 @@
+"""Scoring of detections against the oracle, on a scene whose truth is known by construction."""
+
+import math
+from dataclasses import dataclass
+
+import pytest
+
+from assist.scoring import score
+from common.config import from_dict
+from common.geometry import Pose2D
+from sim.oracle import ground_truth
+from sim.scene import Scene
+
+
+@dataclass(frozen=True)
+class Det:
+    location: Pose2D
+
+
+@pytest.fixture(scope="module")
+def world():
+    scene = from_dict(Scene, {
+        "name": "score_fixture",
+        "tables": [{"id": "t", "x_m": 0.0, "y_m": 0.0, "length_m": 1.8, "width_m": 0.8, "height_m": 0.74}],
+        # Pushed in under the back edge, centred: splits the back into two short free stretches.
+        "chairs": [{"id": "c", "x_m": 0.0, "y_m": 0.42, "yaw_deg": -90.0}],
+    })
+    return scene, ground_truth(scene), scene.solids()
+
+
+def test_oracle_seats_score_perfectly(world):
+    scene, truth, solids = world
+    s = score([Det(seat.location) for seat in truth.seats], truth, solids)
+    assert s.tp == len(truth.seats) > 0 and s.fp == 0 and s.fn == 0 and s.duplicates == 0
+    assert s.precision == 1.0 and s.recall == 1.0
+
+
+def test_no_detections_are_all_false_negatives_and_blocked_stretches_true_negatives(world):
+    scene, truth, solids = world
+    s = score([], truth, solids)
+    assert s.tp == 0 and s.fn == len(truth.seats)
+    back = next(e for st in truth.structures for e in st.edges if e.side == "back")
+    chair_blocked = [b for b in back.blocked if any(n.startswith("c:") for n in b.blockers)]
+    assert chair_blocked and s.tn >= len(chair_blocked)
+
+
+def test_detection_on_the_chair_is_a_false_positive_and_spoils_the_true_negative(world):
+    scene, truth, solids = world
+    base = score([], truth, solids)
+    on_chair = Det(Pose2D(0.0, 0.4, -math.pi / 2))   # back edge, heading under the table (-y)
+    s = score([on_chair], truth, solids)
+    assert s.fp == 1 and "blocked by c:" in s.labels[0].reason
+    assert s.tn == base.tn - 1
+
+
+def test_off_edge_and_wrong_heading_are_false_positives(world):
+    scene, truth, solids = world
+    seat = truth.seats[0]
+    far = Det(seat.location.advanced(-0.3))
+    turned = Det(Pose2D(seat.location.x_m, seat.location.y_m, seat.location.yaw_rad + math.radians(15)))
+    s = score([far, turned], truth, solids)
+    assert [l.reason for l in s.labels] == ["off_edge", "off_edge"] and s.fp == 2
+
+
+def test_second_detection_of_one_seat_is_a_duplicate(world):
+    scene, truth, solids = world
+    front = [seat for seat in truth.seats if seat.side == "front"]
+    # Seat 0 sits at the edge's start (the left leg); 5 cm toward the middle still overlaps its box.
+    near = Det(front[0].location)
+    again = Det(Pose2D(front[0].location.x_m + 0.05 * math.cos(front[0].location.yaw_rad - math.pi / 2),
+                       front[0].location.y_m + 0.05 * math.sin(front[0].location.yaw_rad - math.pi / 2),
+                       front[0].location.yaw_rad))
+    s = score([near, again], truth, solids)
+    assert s.tp == 1 and s.duplicates == 1 and s.fp == 0
