@@ -17,15 +17,15 @@ from common.geometry import Pose2D, wrap_angle
 @dataclass(frozen=True)
 class ControllerConfig:
     rate_hz: float = param(50.0, gt=1.0, le=1000.0, doc="control loop rate")
-    k_x_per_s: float = param(1.5, gt=0.0, doc="Kanayama K_x: along-track gain")
+    k_x_per_s: float = param(2.0, gt=0.0, doc="Kanayama K_x: along-track gain")
     k_y_per_m2: float = param(12.0, gt=0.0, doc="Kanayama K_y: cross-track gain (per m^2)")
-    k_theta_per_m: float = param(3.0, gt=0.0, doc="Kanayama K_theta: heading gain (per m)")
-    max_speed_mps: float = param(1.0, gt=0.0)
+    k_theta_per_m: float = param(7.0, gt=0.0, doc="Kanayama K_theta: heading gain (per m)")
+    max_speed_mps: float = param(0.8, gt=0.0)
     max_turn_radps: float = param(1.2, gt=0.0)
     settle_position_m: float = param(0.01, gt=0.0, doc="end-of-trajectory settling tolerance")
     settle_heading_deg: float = param(0.5, gt=0.0)
     settle_timeout_s: float = param(3.0, ge=0.0)
-    settle_speed_mps: float = param(0.06, gt=0.0, doc="speed cap while settling on the final pose")
+    settle_speed_mps: float = param(0.05, gt=0.0, doc="speed cap while settling on the final pose")
 
 
 @dataclass(frozen=True)
@@ -71,10 +71,3 @@ def clip_command(v: float, w: float, v_max: float, w_max: float) -> tuple[float,
     """Scale (v, omega) together so both fit their limits; the path's curvature is kept."""
     k = max(1.0, abs(v) / v_max, abs(w) / w_max)
     return v / k, w / k
-
-
-def wheel_speeds(v: float, w: float, track_m: float, wheel_radius_m: float, max_wheel_radps: float) -> tuple[float, float]:
-    """Unicycle command to (left, right) wheel speeds in rad/s, scaled together to the motors' limit."""
-    left, right = (v - w * track_m / 2) / wheel_radius_m, (v + w * track_m / 2) / wheel_radius_m
-    k = max(1.0, abs(left) / max_wheel_radps, abs(right) / max_wheel_radps)
-    return left / k, right / k

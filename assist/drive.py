@@ -1,0 +1,125 @@
+"""Execute a trajectory on the simulated chair: track it at the controller rate on the chair's own
+odometry, watch for new obstacles, record the track and every contact."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable
+
+from assist.controller import ControllerConfig, Reference, kanayama, settle, tracking_errors
+from common.geometry import Pose2D
+
+
+@dataclass
+class Track:
+    """What happened, sampled at the record rate: true and estimated poses, commands, phases."""
+
+    t_s: list = field(default_factory=list)
+    true: list = field(default_factory=list)      # (x, y, yaw)
+    odom: list = field(default_factory=list)
+    cmd: list = field(default_factory=list)       # (v, omega)
+    phase: list = field(default_factory=list)
+    contacts: list = field(default_factory=list)  # sim Contact, first time per (chair part, other)
+    _seen_pairs: set = field(default_factory=set)
+    planned: list = field(default_factory=list)   # (phase, poses (N,3) in the odometry frame)
+    # One per `planned`: (sim time, odometry-to-world transform) when the plan was made, to draw it in the world.
+    planned_at: list = field(default_factory=list)
+
+    def add_contacts(self, contacts) -> None:
+        for c in contacts:
+            key = (c.chair_part, c.other_owner, c.other_part)
+            if key not in self._seen_pairs:
+                self._seen_pairs.add(key)
+                self.contacts.append(c)
+
+
+@dataclass(frozen=True)
+class FollowResult:
+    status: str              # "done", "blocked", "switch" (the monitor handed over a new plan), "timeout"
+    t_end_s: float           # sim time at the end
+    final_error: tuple[float, float, float]  # along, cross, heading of the goal in the chair's (odometry) frame
+    new_plan: object = None  # with "switch"
+
+
+class Driver:
+    """Binds a World, the controller config and a Track; `follow()` runs one trajectory."""
+
+    def __init__(self, world, ctrl: ControllerConfig, track: Track, record_hz: float, deadline_s: float):
+        self.world, self.ctrl, self.track = world, ctrl, track
+        self.steps = max(1, round(1.0 / (ctrl.rate_hz * world.time_step_s)))
+        self.dt = self.steps * world.time_step_s
+        self.record_every = max(1, round(1.0 / (record_hz * self.dt)))
+        self.deadline_s = deadline_s
+        self._tick = 0
+        self.last_cmd = (0.0, 0.0)
+
+    def _apply(self, v: float, w: float, phase: str) -> None:
+        self.world.drive(v, w)
+        self.world.step(self.steps)
+        self.last_cmd = (v, w)
+        self.track.add_contacts(self.world.contacts())
+        self._tick += 1
+        if self._tick % self.record_every == 0:
+            self.record(phase)
+
+    def record(self, phase: str) -> None:
+        self.track.t_s.append(self.world.sim_time_s)
+        self.track.true.append(self.world.true_pose().as_tuple())
+        self.track.odom.append(self.world.odometry().as_tuple())
+        self.track.cmd.append(self.last_cmd)
+        self.track.phase.append(phase)
+
+    def brake(self, decel_mps2: float, phase: str) -> None:
+        """Ramp the speed down to zero at `decel_mps2`, keeping the curvature."""
+        v, w = self.last_cmd
+        while abs(v) > 1e-3 and self.world.sim_time_s < self.deadline_s:
+            k = max(0.0, abs(v) - decel_mps2 * self.dt) / abs(v)
+            v, w = v * k, w * k
+            self._apply(v, w, phase)
+        for _ in range(max(1, round(0.3 / self.dt))):  # let the chair come to rest
+            self._apply(0.0, 0.0, phase)
+
+    def hold(self, seconds: float, phase: str) -> None:
+        for _ in range(max(1, round(seconds / self.dt))):
+            self._apply(0.0, 0.0, phase)
+
+    def follow(self, traj, phase: str, monitor: Callable[[Pose2D, float], object] | None = None,
+               monitor_every_s: float = 0.5, settle_on_end: bool = True) -> FollowResult:
+        """Track `traj` (planning.types.Trajectory, odometry frame). `monitor(pose, t_traj)` is called
+        every `monitor_every_s`: "blocked" ends the follow (the caller brakes), a plan (anything with a
+        `.trajectory`) is handed back as "switch" without stopping, None goes on."""
+        ctrl = self.ctrl
+        goal = Pose2D(float(traj.x_m[-1]), float(traj.y_m[-1]), float(traj.yaw_rad[-1]))
+        t, next_check = 0.0, monitor_every_s
+        while t <= traj.duration_s:
+            if self.world.sim_time_s >= self.deadline_s:
+                self.brake(1.0, phase)
+                return FollowResult("timeout", self.world.sim_time_s, tracking_errors(self.world.odometry(), _ref(goal)))
+            pose = self.world.odometry()
+            if monitor is not None and t >= next_check:
+                next_check += monitor_every_s
+                verdict = monitor(pose, t)
+                if verdict == "blocked":
+                    return FollowResult("blocked", self.world.sim_time_s, tracking_errors(pose, _ref(goal)))
+                if verdict is not None:
+                    return FollowResult("switch", self.world.sim_time_s, tracking_errors(pose, _ref(goal)), verdict)
+            s = traj.at_time(t)
+            v, w = kanayama(pose, Reference(s.x_m, s.y_m, s.yaw_rad, s.v_mps, s.omega_radps), ctrl)
+            self._apply(v, w, phase)
+            t += self.dt
+        if settle_on_end:
+            t_end = self.world.sim_time_s + ctrl.settle_timeout_s
+            while self.world.sim_time_s < min(t_end, self.deadline_s):
+                pose = self.world.odometry()
+                ex, ey, eth = tracking_errors(pose, _ref(goal))
+                if math.hypot(ex, ey) <= ctrl.settle_position_m and abs(eth) <= math.radians(ctrl.settle_heading_deg):
+                    break
+                v, w = settle(pose, goal, ctrl)
+                self._apply(v, w, phase)
+        self.hold(0.2, phase)
+        return FollowResult("done", self.world.sim_time_s, tracking_errors(self.world.odometry(), _ref(goal)))
+
+
+def _ref(p: Pose2D) -> Reference:
+    return Reference(p.x_m, p.y_m, p.yaw_rad, 0.0, 0.0)

@@ -1,0 +1,291 @@
+"""One docking episode as an explicit state machine, wiring sim, perception and planning.
+
+perceive -> choose -> plan -> drive (re-perceiving; refine the dock pose near the staging pose)
+-> final approach -> docked. Named outcomes: docked, no_location, planning_failed, blocked,
+timeout, cancelled, and misaligned (the approach ended outside the pose tolerance on every
+try). A failed approach retreats to the staging pose and tries again, up to
+`retries` times; after the last failure the chair is back at the staging pose, never half
+under a table. Every contact of the chair (or its user) with anything but the floor is
+recorded and fails the episode.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from dataclasses import dataclass, field
+from enum import Enum
+
+import numpy as np
+
+from assist.drive import Driver, Track
+from assist.episode_config import EpisodeConfig
+from assist.episode_metrics import EpisodeResult, SeenLocation, episode_metrics
+from assist.sensing import Candidate, nearest, oracle_candidates, perceive_in_odometry, odom_to_world
+from assist.stack import Stack
+from common.errors import DockassistError
+from common.geometry import Pose2D
+from planning.errors import PlanningError
+from planning.occupancy import OccupancyGrid, ObstaclePolygon
+from planning.planner import plan_docking
+from planning.straight import plan_straight
+from planning.validity import StateValidity
+from sim.oracle import ground_truth
+from sim.world import World
+
+
+class Outcome(str, Enum):
+    DOCKED = "docked"
+    NO_LOCATION = "no_location"
+    PLANNING_FAILED = "planning_failed"
+    BLOCKED = "blocked"
+    TIMEOUT = "timeout"
+    CANCELLED = "cancelled"
+    MISALIGNED = "misaligned"   # reached the dock but outside the pose tolerance after every retry
+
+
+class _End(Exception):
+    def __init__(self, outcome: Outcome, why: str):
+        super().__init__(why)
+        self.outcome, self.why = outcome, why
+
+
+@dataclass
+class _State:
+    grid: OccupancyGrid
+    validity: StateValidity
+    candidates: tuple = ()
+    candidates_world: tuple = ()                  # SeenLocation of the first perception
+    chosen: Candidate | None = None
+    chosen_world: Pose2D | None = None
+    refined: bool = False
+    replans: int = 0
+    tries: int = 0
+    log: list = field(default_factory=list)       # (sim time, state, note)
+    perception_ms: list = field(default_factory=list)
+    planning_ms: list = field(default_factory=list)
+    plans: list = field(default_factory=list)     # DockingPlan summaries
+
+
+class Episode:
+    """Runs one episode in `world`; `run()` returns an EpisodeResult."""
+
+    def __init__(self, world: World, stack: Stack, truth, rng: np.random.Generator, *, target=None,
+                 progress=None, cancel_at_s: float | None = None):
+        self.w, self.k, self.truth, self.rng = world, stack, truth, rng
+        self.cfg: EpisodeConfig = stack.episode
+        self.target = target
+        self.progress = progress
+        self.cancel_at_s = cancel_at_s
+        self.track = Track()
+        self.driver = Driver(world, stack.controller, self.track, self.cfg.record_hz, self.cfg.timeout_s)
+        odom = world.odometry()
+        half = self.cfg.map_half_size_m
+        bounds = (odom.x_m - half, odom.y_m - half, odom.x_m + half, odom.y_m + half)
+        grid = OccupancyGrid.empty(bounds, stack.planner.grid)
+        self.s = _State(grid, StateValidity(grid, stack.chair))
+
+    # ------------------------------------------------------------------ helpers
+    def _enter(self, state: str, note: str = "") -> None:
+        self.s.log.append((round(self.w.sim_time_s, 3), state, note))
+        if self.progress:
+            self.progress(f"[episode] t={self.w.sim_time_s:6.2f}s  {state}{'  ' + note if note else ''}")
+
+    def _perceive(self, full: bool = True) -> tuple:
+        """Perceive a frame, merge its obstacles into the map; returns the candidates (odometry frame)."""
+        cfg, w = self.cfg, self.w
+        odom, true = w.odometry(), w.true_pose()
+        if self.k.episode.perception == "oracle":
+            if not self.s.candidates:
+                o2w = odom_to_world(odom, true)
+                w2o = o2w.inverse()
+                obst = [ObstaclePolygon(np.array([w2o.compose(Pose2D(x, y, 0)).as_tuple()[:2] for x, y in s.footprint()]),
+                                        s.z_min, s.z_max, f"{s.owner} {s.part}") for s in w.scene.solids()]
+                self._set_grid(self.s.grid.with_polygons(obst))
+            return oracle_candidates(self.truth, odom, true)
+        t0 = time.perf_counter()
+        frame = w.render(self.rng) if full else w.render(self.rng, width_px=cfg.monitor_width_px,
+                                                         height_px=cfg.monitor_height_px)
+        result, cands, pts = perceive_in_odometry(frame, odom, w.camera_config, self.k.perception, self.k.chair, self.rng)
+        self.s.perception_ms.append((time.perf_counter() - t0) * 1e3)
+        self._set_grid(self.s.grid.with_points(pts))
+        return cands
+
+    def _set_grid(self, grid: OccupancyGrid) -> None:
+        self.s.grid = grid
+        self.s.validity = StateValidity(grid, self.k.chair)
+
+    def _plan(self, c: Candidate, v0: float = 0.0):
+        t0 = time.perf_counter()
+        try:
+            plan = plan_docking(self.s.validity, self.w.odometry(), c.dock_pose, c.staging_pose, self.k.planner, v0_mps=v0)
+        finally:
+            self.s.planning_ms.append((time.perf_counter() - t0) * 1e3)
+        self.s.plans.append(plan.summary())
+        self.track.planned.append(("plan", plan.trajectory.poses.copy()))
+        self.track.planned_at.append((self.w.sim_time_s, odom_to_world(self.w.odometry(), self.w.true_pose())))
+        return plan
+
+    def _check_cancel(self):
+        if self.cancel_at_s is not None and self.w.sim_time_s >= self.cancel_at_s:
+            raise _End(Outcome.CANCELLED, f"cancelled by the user at t={self.w.sim_time_s:.2f} s")
+
+    # ------------------------------------------------------------------ states
+    def _choose(self, cands) -> list[Candidate]:
+        usable = [c for c in cands if c.status == "free" or self.cfg.allow_unobserved]
+        if self.target is not None:
+            hit = nearest(usable, self.target, self.cfg.match_distance_m, math.radians(self.cfg.match_heading_deg))
+            if hit is None:
+                raise _End(Outcome.NO_LOCATION, "no perceived free location near the requested one")
+            return [hit]
+        if not usable:
+            why = "no free docking location perceived" + (f" ({len(cands)} unobserved)" if cands else "")
+            raise _End(Outcome.NO_LOCATION, why)
+        here = self.w.odometry()
+        return sorted(usable, key=lambda c: math.hypot(c.staging_pose.x_m - here.x_m, c.staging_pose.y_m - here.y_m))
+
+    def _plan_first(self, ranked: list[Candidate]):
+        errors = []
+        for c in ranked:
+            try:
+                plan = self._plan(c)
+            except PlanningError as e:
+                errors.append(f"{c.key}: {e}")
+                continue
+            self.s.chosen = c
+            o2w = odom_to_world(self.w.odometry(), self.w.true_pose())
+            self.s.chosen_world = o2w.compose(c.location)
+            return plan
+        raise _End(Outcome.PLANNING_FAILED, "; ".join(errors[:3]))
+
+    def _monitor(self, plan_box: list):
+        """Called by the driver while moving: merge fresh frames, refine near the staging pose, and
+        answer with "blocked", a new trajectory, or None to go on."""
+        def check(pose: Pose2D, t: float):
+            self._check_cancel()
+            s, c = self.s, self.s.chosen
+            near_staging = math.hypot(pose.x_m - c.staging_pose.x_m, pose.y_m - c.staging_pose.y_m) < 0.5
+            if near_staging and self.cfg.refine and not s.refined:
+                s.refined = True
+                fresh = self._perceive(full=True)
+                hit = nearest(fresh, c.location, self.cfg.match_distance_m, math.radians(self.cfg.match_heading_deg))
+                if hit is not None and hit.status == "free":
+                    shift = math.hypot(hit.location.x_m - c.location.x_m, hit.location.y_m - c.location.y_m)
+                    if shift <= self.cfg.refine_max_shift_m:
+                        self._enter("refine", f"dock pose moved {shift * 100:.1f} cm")
+                        s.chosen = hit
+                        return self._replan(pose)
+            else:
+                self._perceive(full=False)
+            traj = plan_box[0].trajectory
+            k = traj.index_at(t)
+            if s.validity.first_invalid(traj.poses[k:]) >= 0:
+                return "blocked"
+            return None
+        return check
+
+    def _replan(self, pose):
+        self.s.replans += 1
+        v0 = self.driver.last_cmd[0]
+        try:
+            return self._plan(self.s.chosen, v0=v0)
+        except PlanningError:
+            return "blocked"
+
+    def _approach(self):
+        """Plan from here and drive to the dock, re-perceiving on the way. An obstacle on the path
+        stops the chair and triggers a replan; returns the last follow result."""
+        box = [self._plan(self.s.chosen)]
+        self._enter("drive", f"{box[0].path.length_m:.2f} m via {box[0].planner}, {box[0].path.cusps} cusp(s)")
+        stops = 0
+        while True:
+            res = self.driver.follow(box[0].trajectory, "drive", monitor=self._monitor(box),
+                                     monitor_every_s=1.0 / self.cfg.monitor_hz)
+            if res.status == "switch":
+                box[0] = res.new_plan
+                continue
+            if res.status != "blocked":
+                return res
+            self.driver.brake(self.cfg.brake_decel_mps2, "brake")
+            stops += 1
+            self._enter("blocked", "obstacle on the path: stopped, replanning")
+            self._perceive(full=True)
+            if stops > self.cfg.retries:
+                return res
+            try:
+                box[0] = self._plan(self.s.chosen)
+                self.s.replans += 1
+            except PlanningError as e:
+                self._enter("replan_failed", str(e))
+                return res
+
+    def _on_approach_line(self) -> bool:
+        """True when the chair stands between the staging pose and the dock (partly under the table)."""
+        c, here = self.s.chosen, self.w.odometry()
+        rel = here.relative_to(c.staging_pose)
+        return rel.x_m > 0.05 and abs(rel.y_m) < 0.3
+
+    def _retreat(self) -> None:
+        if self.s.chosen is None or not self._on_approach_line():
+            return
+        self._enter("retreat", "back to the staging pose")
+        try:
+            traj = plan_straight(self.s.validity, self.w.odometry(), self.s.chosen.staging_pose, self.k.planner)
+        except PlanningError as e:
+            self._enter("retreat_failed", str(e))
+            return
+        self.driver.follow(traj, "retreat")
+
+    def _docked(self, res) -> bool:
+        ex, ey, eth = res.final_error
+        return res.status == "done" and math.hypot(ex, ey) <= self.cfg.docked_position_tol_m \
+            and abs(eth) <= math.radians(self.cfg.docked_heading_tol_deg)
+
+    def run(self) -> EpisodeResult:
+        t_wall = time.perf_counter()
+        try:
+            self._enter("perceive")
+            cands = self._perceive(full=True)
+            self.s.candidates = cands
+            o2w = odom_to_world(self.w.odometry(), self.w.true_pose())
+            self.s.candidates_world = tuple(SeenLocation(c.key, o2w.compose(c.location), c.status, c.confidence)
+                                            for c in cands)
+            self._enter("choose", f"{len(cands)} location(s) perceived")
+            ranked = self._choose(cands)
+            self._enter("plan")
+            self._plan_first(ranked)
+            self._enter("chosen", self.s.chosen.key)
+            outcome, why = self._tries()
+        except _End as e:
+            outcome, why = e.outcome, e.why
+            if outcome == Outcome.CANCELLED:
+                self.driver.brake(self.cfg.brake_decel_mps2, "brake")
+        self._enter(outcome.value, why)
+        self.driver.record("end")
+        return episode_metrics(self, outcome.value, why, time.perf_counter() - t_wall)
+
+    def _tries(self) -> tuple[Outcome, str]:
+        last = None
+        while self.s.tries <= self.cfg.retries:
+            self.s.tries += 1
+            try:
+                res = self._approach()
+            except PlanningError as e:
+                # The plan from here failed: the location became unreachable (or was never).
+                self._retreat()
+                return (Outcome.BLOCKED, f"blocked, then no way on: {e}") if last == "blocked" else \
+                    (Outcome.PLANNING_FAILED, str(e))
+            if res.status == "timeout":
+                self._retreat()
+                return Outcome.TIMEOUT, f"not docked within {self.cfg.timeout_s:g} s"
+            if self._docked(res):
+                return Outcome.DOCKED, "docked"
+            last = res.status
+            self._enter("retry", f"approach ended {res.status}; final error "
+                        f"{100 * math.hypot(*res.final_error[:2]):.1f} cm, {math.degrees(res.final_error[2]):.1f} deg")
+            self._retreat()
+            self.s.refined = False
+            self._perceive(full=True)
+        return (Outcome.BLOCKED, "the path stayed blocked") if last == "blocked" else \
+            (Outcome.MISALIGNED, f"not within {self.cfg.docked_position_tol_m * 100:g} cm after {self.s.tries} tries")

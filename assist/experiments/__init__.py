@@ -1,0 +1,1 @@
+"""One module per `dockassist experiment NAME`; each defines `register(subparsers)` setting `func`."""
