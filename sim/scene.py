@@ -19,7 +19,7 @@ from typing import Literal
 
 import numpy as np
 
-from common.config import CONFIG_DIR, FieldProblem, load, param
+from common.config import CONFIG_DIR, FieldProblem, from_dict, param, read_yaml
 from common.errors import ConfigError
 from common.geometry import Pose2D, transform_points_2d
 from sim.solids import Solid, box_solid, cylinder_solid, solids_intersect
@@ -69,13 +69,20 @@ class RectTable:
 
     def check(self):
         for i, p in enumerate(self.panels):
-            span = self.width_m if p.side in ("front", "back") else self.length_m
-            if p.inset_m + p.thickness_m > span:
-                raise FieldProblem(f"panels[{i}].inset_m", "puts the panel outside the top")
+            span, along = (self.width_m, self.length_m) if p.side in ("front", "back") else (self.length_m, self.width_m)
+            if p.inset_m + p.thickness_m > span / 2:
+                raise FieldProblem(f"panels[{i}].inset_m", "puts the panel past the middle of the top")
+            if 2 * p.inset_m >= along:
+                raise FieldProblem(f"panels[{i}].inset_m", "leaves the panel no length (it is inset from both ends)")
             if p.bottom_m >= self.height_m - self.top_thickness_m:
                 raise FieldProblem(f"panels[{i}].bottom_m", "is above the underside of the top")
         if sum(p.width_m + p.inset_m for p in self.pedestals) > self.length_m:
             raise FieldProblem("pedestals", "are wider than the table")
+        for i, d in enumerate(self.pedestals):
+            if 2 * d.inset_m >= self.width_m:
+                raise FieldProblem(f"pedestals[{i}].inset_m", "leaves the pedestal no depth (inset from front and back)")
+        if len({d.end for d in self.pedestals}) != len(self.pedestals):
+            raise FieldProblem("pedestals", "two pedestals at the same end")
         if 2 * (self.leg_inset_m + self.leg_size_m) > min(self.length_m, self.width_m):
             raise FieldProblem("leg_inset_m", "legs do not fit under the top")
 
@@ -330,12 +337,14 @@ class Scene:
         self._check_overlaps()
 
     def _check_overlaps(self):
-        solids = [s for s in self.solids() if s.owner not in {o.id for o in self.objects}]
+        # Objects stand on their table's top (touching, not overlapping), so they are checked too.
+        solids = self.solids()
         for i, a in enumerate(solids):
             for b in solids[i + 1:]:
                 if a.owner != b.owner and solids_intersect(a, b, tol_m=1e-4):
                     raise FieldProblem(_field_of(self, a.owner),
-                                       f"{a.part} of {a.owner!r} overlaps {b.part} of {b.owner!r}")
+                                       f"{a.part} of {a.owner!r} overlaps {b.part} of {b.owner!r} "
+                                       f"({_field_of(self, b.owner)}); move or resize one of them")
 
 
 def _field_of(scene: Scene, item_id: str) -> str:
@@ -359,9 +368,18 @@ def scene_path(name_or_path: str | Path) -> Path:
     return q
 
 
+def _unbool_on_keys(data):
+    """YAML 1.1 reads an unquoted `on:` key as the boolean true; objects' `on` field is meant."""
+    if isinstance(data, dict) and isinstance(data.get("objects"), list):
+        for o in data["objects"]:
+            if isinstance(o, dict) and True in o and "on" not in o:
+                o["on"] = o.pop(True)
+    return data
+
+
 def load_scene(name_or_path: str | Path) -> Scene:
     p = scene_path(name_or_path)
-    return dataclasses.replace(load(Scene, p), source=str(p))
+    return dataclasses.replace(from_dict(Scene, _unbool_on_keys(read_yaml(p)), source=str(p)), source=str(p))
 
 
 def shipped_scenes() -> list[str]:

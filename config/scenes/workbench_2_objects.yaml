@@ -1,0 +1,36 @@
+# Paper, Table II, "Workbench - 2 objects": the workbench with an object in front of each of
+# its two free places (both anchors mark real docking places).
+name: workbench_2_objects
+description: >-
+  The workbench of `workbench` (2.4 x 0.76 m, 0.81 m high, back panel, wall behind) with a
+  bowl and a mug on the top, one in front of each of the two free places.
+tables:
+  # 96 x 30 in, 32 in high: the mast camera (1.30 m, 30 deg down) sees a 0.81 m top out to
+  # 3.3 m, so from 2.3 m the whole top is in view (at 34 in its back edge would drop out of the
+  # image). Underside 0.77 m. Legs 7 cm square, 3 cm in; the back panel braces the frame
+  # from 0.10 m up, so the back edge is blocked (it faces the wall anyway).
+  - id: bench
+    kind: workbench
+    x_m: 0.0
+    y_m: 0.0
+    length_m: 2.4
+    width_m: 0.76
+    height_m: 0.81
+    top_thickness_m: 0.04
+    leg_size_m: 0.07
+    leg_inset_m: 0.03
+    panels:
+      - {side: back, inset_m: 0.03, thickness_m: 0.018, bottom_m: 0.10}
+objects:
+  # Tableware sizes; both inside the paper's 2-15 cm band above the surface.
+  - {id: bowl, on: bench, kind: bowl, x_m: -0.50, y_m: -0.16, radius_m: 0.08, height_m: 0.06}
+  - {id: mug, on: bench, kind: mug, x_m: 0.46, y_m: -0.20, radius_m: 0.045, height_m: 0.10}
+walls:
+  - {id: wall_back, x0_m: -3.0, y0_m: 0.48, x1_m: 3.0, y1_m: 0.48, thickness_m: 0.10, height_m: 2.5}
+# "0": the lens 2.3 m from the front edge (the 2.4 m edge spans 55 of 57 deg; back edge 3.1 m).
+# "45" / "-45": turned 45 deg counter-clockwise / clockwise round the bench centre, looking at it.
+viewpoints:
+  - {name: "0", x_m: 0.0, y_m: -2.38, yaw_deg: 90.0}
+  - {name: "45", x_m: 1.683, y_m: -1.683, yaw_deg: 135.0}
+  - {name: "-45", x_m: -1.683, y_m: -1.683, yaw_deg: 45.0}
+wheelchair_start: {x_m: 0.0, y_m: -2.38, yaw_deg: 90.0}
