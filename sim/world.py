@@ -20,7 +20,8 @@ from sim.camera import DepthFrame, backproject, check_resolution, optical_from_l
 from sim.kinect_noise import ideal_depth, kinect_noise
 from sim.odometry import WheelOdometry
 from sim.scene import Scene
-from sim.static_bodies import BodyTag, build_static_world
+from sim.solids import Solid
+from sim.static_bodies import BodyTag, add_solid, build_static_world, owner_kinds
 from sim.wheelchair import ChairBody, base_pose_from_state, limit_wheel_speeds, load_wheelchair, unicycle_to_wheels
 
 GRAVITY_MPS2 = 9.81
@@ -46,6 +47,22 @@ def _finite(name: str, *values: float) -> None:
     for v in values:
         if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)) or not math.isfinite(v):
             raise InputError(f"{name}: expected finite numbers, got {values!r}")
+
+
+def _check_solid(s: Solid) -> None:
+    name = f"World.add_solid: solid {s.part!r} of {s.owner!r}"
+    if s.kind not in ("box", "cylinder"):
+        raise InputError(f"{name}: kind must be 'box' or 'cylinder', got {s.kind!r}")
+    try:
+        values = [float(v) for v in (*s.center, *s.size, s.yaw_rad)]
+    except (TypeError, ValueError):
+        raise InputError(f"{name}: center, size and yaw_rad must be numbers") from None
+    if len(s.center) != 3 or len(s.size) != 3 or not all(math.isfinite(v) for v in values):
+        raise InputError(f"{name}: center and size must be 3 finite numbers each, yaw_rad finite")
+    if min(s.size) <= 0.0:
+        raise InputError(f"{name}: every size must be > 0 m, got {tuple(s.size)}")
+    if s.kind == "cylinder" and not math.isclose(s.size[0], s.size[1]):
+        raise InputError(f"{name}: an upright cylinder has size (2r, 2r, h), got {tuple(s.size)}")
 
 
 class World:
@@ -82,6 +99,7 @@ class World:
         p.setGravity(0, 0, -GRAVITY_MPS2, physicsClientId=c)
         p.setTimeStep(self.time_step_s, physicsClientId=c)
         self.floor_id, self.tags = build_static_world(c, self.scene)
+        self._added: dict[int, Solid] = {}  # bodies added while running (add_solid), by body id
         quat = p.getQuaternionFromEuler([0, 0, start.yaw_rad])
         self.chair: ChairBody = load_wheelchair(c, self.chair_config, self.camera_config,
                                                 (start.x_m, start.y_m, 0.0), quat)
@@ -203,6 +221,47 @@ class World:
 
     def reset_odometry(self, pose: Pose2D) -> None:
         self._odom.reset(pose, *self._wheel_angles())
+
+    # ----------------------------------------------------------------- bodies added while running
+    def add_solid(self, solid: Solid, kind: str = "obstacle") -> int:
+        """Add a static body for `solid` to the running world (an obstacle that appears mid-episode,
+        say) and return its body id. Contacts with it name `solid.owner` and `solid.part`; the camera
+        sees it from the next frame on. `kind` picks the colour unless the owner is furniture of the
+        scene, whose kind it then takes."""
+        if not isinstance(solid, Solid):
+            raise InputError(f"World.add_solid: expected a sim.solids.Solid, got {type(solid).__name__}")
+        _check_solid(solid)
+        c = self._live()
+        kind = owner_kinds(self.scene).get(solid.owner, str(kind))
+        body = add_solid(c, solid, kind)
+        self.tags[body] = BodyTag(solid.owner, solid.part, kind)
+        self._added[body] = solid
+        # Contacts with the new body are known before the next step.
+        p.performCollisionDetection(physicsClientId=c)
+        return body
+
+    def remove_body(self, body_id: int) -> None:
+        """Take a static body out of the world: one added by `add_solid`, or a solid of the scene
+        (a chair pulled away). The floor and the wheelchair stay."""
+        c = self._live()
+        if isinstance(body_id, bool) or not isinstance(body_id, (int, np.integer)):
+            raise InputError(f"World.remove_body: expected a body id (int), got {body_id!r}")
+        body_id = int(body_id)
+        if body_id in (self.floor_id, self.chair.body_id):
+            raise InputError(f"World.remove_body: body {body_id} is the {'floor' if body_id == self.floor_id else 'wheelchair'}, "
+                             "which cannot be removed")
+        if body_id not in self.tags:
+            raise InputError(f"World.remove_body: no static body {body_id} in this world "
+                             f"(ids: {sorted(b for b in self.tags if b != self.floor_id)})")
+        p.removeBody(body_id, physicsClientId=c)
+        del self.tags[body_id]
+        self._added.pop(body_id, None)
+        p.performCollisionDetection(physicsClientId=c)
+
+    @property
+    def added_solids(self) -> dict[int, Solid]:
+        """Solids added by `add_solid` and still present, by body id."""
+        return dict(self._added)
 
     # ----------------------------------------------------------------- contacts
     def contacts(self) -> list[Contact]:

@@ -212,3 +212,95 @@ def test_bad_commands_raise_input_errors(empty_scene, call):
 def test_bad_time_step_is_refused(empty_scene, dt):
     with pytest.raises(InputError, match="time_step_s"):
         World(empty_scene, time_step_s=dt)
+
+
+# ----------------------------------------------------------------------------- bodies added while running
+def _crate(x_face_m: float, half_width_m: float = 0.5, depth_m: float = 0.3, height_m: float = 0.6):
+    from sim.solids import box_solid
+    return box_solid("crate", "box", (x_face_m + depth_m / 2, 0.0, height_m / 2), (depth_m, 2 * half_width_m, height_m))
+
+
+def test_an_added_solid_stops_the_chair_and_is_named_then_removed(empty_scene, chair_cfg):
+    front = max((pt for pt in chair_cfg.parts if pt.z0_m < 0.6), key=lambda pt: pt.x1_m)
+    face = front.x1_m + 0.5
+    with World(empty_scene, chair=chair_cfg) as w:
+        n0 = p.getNumBodies(physicsClientId=w.client)
+        w.step(24)
+        assert w.contacts() == []
+        body = w.add_solid(_crate(face))
+        assert w.tags[body].owner == "crate" and w.tags[body].part == "box" and w.tags[body].kind == "obstacle"
+        assert p.getNumBodies(physicsClientId=w.client) == n0 + 1 and list(w.added_solids) == [body]
+        assert w.contacts() == []  # 0.5 m ahead: not touching yet
+        w.drive(0.3, 0.0)
+        hits = []
+        while not hits and w.sim_time_s < 5.0:
+            w.step(1)
+            hits = w.contacts()
+        assert hits, "the chair never reached the added crate"
+        assert (hits[0].other_owner, hits[0].other_part, hits[0].chair_part) == ("crate", "box", front.name)
+        assert abs(w.true_pose().x_m + front.x1_m - face) < 0.01
+        w.remove_body(body)
+        assert w.contacts() == [] and body not in w.tags and w.added_solids == {}
+        assert p.getNumBodies(physicsClientId=w.client) == n0
+        w.step(240)  # the way is free again: it drives on through where the crate stood
+        assert w.true_pose().x_m + front.x1_m > face + 0.15
+        assert w.contacts() == []
+
+
+def test_the_camera_sees_an_added_solid_from_the_next_frame(empty_scene, level_cam):
+    d = 1.5
+    face = level_cam.mount_x_m + d
+    with World(empty_scene, camera=level_cam) as w:
+        H, W = level_cam.height_px, level_cam.width_px
+        centre = lambda f: f.depth_m[H // 2 - 2:H // 2 + 2, W // 2 - 2:W // 2 + 2]  # noqa: E731
+        before = centre(w.render(None, noise=False))
+        body = w.add_solid(_crate(face, half_width_m=1.5, height_m=2.5))
+        seen = centre(w.render(None, noise=False))
+        w.remove_body(body)
+        after = centre(w.render(None, noise=False))
+    assert np.all(np.isnan(before)) and np.all(np.isnan(after))  # nothing ahead but floor below the view's centre
+    assert np.allclose(seen, d, atol=0.02)
+
+
+def test_a_scene_solid_can_be_removed_and_the_furniture_kind_is_kept(table_scene):
+    with World(table_scene) as w:
+        legs = [b for b, t in w.tags.items() if t.part == "leg"]
+        w.remove_body(legs[0])
+        assert sum(1 for t in w.tags.values() if t.part == "leg") == len(legs) - 1
+        from sim.solids import box_solid
+        body = w.add_solid(box_solid("t1", "leg", (2.0, 0.35, 0.35), (0.05, 0.05, 0.7)))
+        assert w.tags[body].kind == "table"  # owned by the scene's table: drawn and reported as its part
+
+
+@pytest.mark.parametrize("bad", [
+    (1.0, 0.0, 0.3),
+    dict(kind="sphere"),
+    dict(size=(0.3, -0.2, 0.5)),
+    dict(size=(0.3, 0.0, 0.5)),
+    dict(center=(float("nan"), 0.0, 0.3)),
+    dict(yaw_rad=float("inf")),
+    dict(kind="cylinder", size=(0.2, 0.4, 0.5)),
+    dict(center=("a", 0.0, 0.3)),
+])
+def test_bad_solids_are_refused(empty_scene, bad):
+    solid = bad if isinstance(bad, tuple) else dataclasses.replace(_crate(1.5), **bad)
+    with World(empty_scene) as w:
+        n0 = p.getNumBodies(physicsClientId=w.client)
+        with pytest.raises(InputError, match="add_solid"):
+            w.add_solid(solid)
+        assert p.getNumBodies(physicsClientId=w.client) == n0
+
+
+def test_bad_removals_are_refused(empty_scene):
+    with World(empty_scene) as w:
+        body = w.add_solid(_crate(1.5))
+        for bad, why in [(w.floor_id, "floor"), (w.chair.body_id, "wheelchair"), (body + 100, "no static body"),
+                         ("1", "body id"), (True, "body id")]:
+            with pytest.raises(InputError, match=why):
+                w.remove_body(bad)
+        w.remove_body(body)
+        with pytest.raises(InputError, match="no static body"):
+            w.remove_body(body)
+        w.step(1)
+    with pytest.raises(RuntimeError, match="after close"):
+        w.add_solid(_crate(1.5))
