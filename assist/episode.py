@@ -175,6 +175,7 @@ class Episode:
                     if shift <= self.cfg.refine_max_shift_m:
                         self._enter("refine", f"dock pose moved {shift * 100:.1f} cm")
                         s.chosen = hit
+                        s.chosen_world = odom_to_world(self.w.odometry(), self.w.true_pose()).compose(hit.location)
                         return self._replan(pose)
             else:
                 self._perceive(full=False)

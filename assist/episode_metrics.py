@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from assist.sensing import nearest
+from assist.truth_match import seat_for
 from common.geometry import Pose2D, angle_diff
 
 
@@ -33,9 +33,9 @@ class EpisodeResult:
     success: bool                   # docked and no collision
     chosen: str | None              # candidate key
     chosen_location_world: Pose2D | None
-    seat: str | None                # the oracle seat the chosen location refers to
+    seat: str | None                # the oracle seat the chosen location stands for (assist/truth_match.py)
     intended: str | None
-    lateral_error_m: float | None   # true final pose vs the seat's exact dock pose, across the approach line
+    lateral_error_m: float | None   # true final pose vs that seat's exact dock pose, across the approach line
     longitudinal_error_m: float | None
     heading_error_deg: float | None
     min_clearance_m: float | None   # chair footprint to the nearest obstacle (exact map), over the track
@@ -80,21 +80,22 @@ def _driven(track) -> tuple[float, float]:
 
 def episode_metrics(ep, outcome: str, reason: str, wall_s: float) -> EpisodeResult:
     s, w, track = ep.s, ep.w, ep.track
-    seat = lat = lon = head = None
+    ref = lat = lon = head = None
     if s.chosen_world is not None:
-        seat = nearest(ep.truth.seats, s.chosen_world, 0.3, math.radians(20))
-    if seat is not None:
-        final = w.true_pose().relative_to(seat.dock)
+        ref = seat_for(ep.truth, s.chosen_world, ep.k.chair)
+    if ref is not None:
+        final = w.true_pose().relative_to(ref.dock)
         lat, lon = final.y_m, final.x_m
-        head = math.degrees(angle_diff(w.true_pose().yaw_rad, seat.dock.yaw_rad))
+        head = math.degrees(angle_diff(w.true_pose().yaw_rad, ref.dock.yaw_rad))
     length, rev = _driven(track)
     clearance = None
-    if getattr(ep, "exact_validity", None) is not None and track.true:
-        clearance = min(ep.exact_validity.clearance_m(*p) for p in track.true)
+    if getattr(ep, "exact_validity_for", None) is not None and track.true:
+        exact = ep.exact_validity_for([Pose2D(*p) for p in track.true])
+        clearance = min(exact.clearance_m(*p) for p in track.true)
     med = lambda xs: float(np.median(xs)) if xs else None  # noqa: E731
     return EpisodeResult(
         outcome, reason, outcome == "docked" and not track.contacts,
-        s.chosen.key if s.chosen else None, s.chosen_world, seat.id if seat else None,
+        s.chosen.key if s.chosen else None, s.chosen_world, ref.seat_id if ref else None,
         getattr(ep, "intended", None), lat, lon, head, clearance, tuple(track.contacts), length, rev,
         _gear_changes(track), w.sim_time_s, wall_s, s.replans, s.tries, tuple(s.log),
         med(s.perception_ms), med(s.planning_ms), tuple(getattr(s, "candidates_world", ())), track)

@@ -38,5 +38,6 @@ def run_episode(scene, *, view: str | None = None, start: Pose2D | None = None, 
         if setup is not None:
             setup(world)
         ep = Episode(world, stack, truth, rng, target=target, progress=progress, cancel_at_s=cancel_at_s)
-        ep.exact_validity = StateValidity(exact_map(scene, stack, [pose]), stack.chair)
+        # Clearance is measured after the run on an exact map that covers the whole driven track.
+        ep.exact_validity_for = lambda poses: StateValidity(exact_map(scene, stack, poses), stack.chair)
         return ep.run()
