@@ -138,7 +138,7 @@ def score(detections, truth: GroundTruth, solids: list[Solid], *, visibility=Non
     tol_rad = math.radians(heading_tol_deg)
     labels: list[Label] = []
     per_interval: dict[tuple[str, int], list[tuple[float, int, Pose2D]]] = {}
-    placed: list[tuple[str, float]] = []
+    placed: list[tuple[str, float, int]] = []
     unobs_det = 0
     for i, det in enumerate(detections):
         loc: Pose2D = det.location
@@ -158,7 +158,7 @@ def score(detections, truth: GroundTruth, solids: list[Solid], *, visibility=Non
             labels.append(Label(i, "fp", "off_edge"))
             continue
         (_, place), st = best
-        placed.append((place.key, place.pos))
+        placed.append((place.key, place.pos, i))
         blockers = placement_blockers(solids, loc, cfg)
         if blockers:
             labels.append(Label(i, "fp", "blocked by " + ", ".join(blockers), st.id, place.key))
@@ -189,10 +189,14 @@ def score(detections, truth: GroundTruth, solids: list[Solid], *, visibility=Non
             tp += len(chosen)
             dup += sum(1 for pos, i, loc in per_interval.get((key, k), []) if verdict[i].verdict == "duplicate")
             fn += max(0, n_seats - unseen - len(chosen))
+    # Only a false positive is "on" a blocked stretch: a true positive or duplicate is free in the
+    # true geometry, even where it lies within the position tolerance of the stretch (e.g. exactly
+    # at the end of the free interval next to it).
+    wrong = [(k, p) for k, p, i in placed if verdict[i].verdict == "fp"]
     tn = 0
     for st in truth.structures:
         for key, a, b in _counted_blocked(st):
-            hit = any(k == key and (_in_arc(p, a, b) if key.endswith(".round") else a <= p <= b) for k, p in placed)
+            hit = any(k == key and (_in_arc(p, a, b) if key.endswith(".round") else a <= p <= b) for k, p in wrong)
             tn += 0 if hit else 1
     fp = sum(1 for l in verdict.values() if l.verdict == "fp")
     return Score(tp, fp, tn, fn, dup, len(truth.seats), unobs_seats, unobs_det,

@@ -72,3 +72,26 @@ def test_second_detection_of_one_seat_is_a_duplicate(world):
                        front[0].location.yaw_rad))
     s = score([near, again], truth, solids)
     assert s.tp == 1 and s.duplicates == 1 and s.fp == 0
+
+
+def test_true_positive_at_the_end_of_a_free_interval_leaves_the_blocked_stretch_beside_it_a_true_negative():
+    # A long table with a chair pushed in off-centre at the back: the back edge is one stretch
+    # blocked by the chair, then a free interval. A detection exactly at the free interval's end
+    # is free in the true geometry, so it must not void the chair's true negative.
+    scene = from_dict(Scene, {
+        "name": "tn_fixture",
+        "tables": [{"id": "t", "x_m": 0.0, "y_m": 0.0, "length_m": 3.0, "width_m": 0.8, "height_m": 0.74}],
+        "chairs": [{"id": "c", "x_m": 0.75, "y_m": 0.42, "yaw_deg": -90.0}],
+    })
+    truth, solids = ground_truth(scene), scene.solids()
+    back = next(e for e in truth.structures[0].edges if e.side == "back")
+    chair = [b for b in back.blocked if any(n.startswith("c:") for n in b.blockers)]
+    assert len(back.free) == 1 and len(chair) == 1
+    free = back.free[0]
+    end = free.start_m if abs(free.start_m - chair[0].end_m) < abs(free.end_m - chair[0].start_m) else free.end_m
+    base = score([], truth, solids)
+    s = score([Det(back.location_at(end))], truth, solids)
+    assert s.tp == 1 and s.fp == 0 and s.tn == base.tn
+    # A detection on the chair does void it.
+    on_chair = score([Det(back.location_at((chair[0].start_m + chair[0].end_m) / 2))], truth, solids)
+    assert on_chair.fp == 1 and on_chair.tn == base.tn - 1
