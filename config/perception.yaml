@@ -1,0 +1,111 @@
+# Perception: the paper's algorithm (Jain & Argall, "Automated Perception of Safe Docking
+# Locations with Alignment Information for Assistive Wheelchairs", Sec. III) with its numbers.
+# Point counts are at the Kinect's 640 x 480 and scale with the cloud:
+#   eta_eff = eta * (pixels / 307200) * (working points / pixels)
+# (pixels = H * W of an organised cloud, or rows of an unorganised one).
+
+# --- III-A candidate docking structures --------------------------------------------------------
+# vertical_histogram: height histogram in the gravity-aligned frame (default; no random sampling,
+# the paper names its RANSAC plane fits as the main source of errors). ransac: the paper's
+# repeated RANSAC planes (open3d segment_plane), kept when perpendicular to the vertical.
+surface_method: vertical_histogram
+min_height_m: 0.7112        # tau = 28 in (paper III-A)
+max_height_m: 1.22          # ADA 308.2.1: 48 in maximum forward reach; higher is no work surface
+min_points: 3000            # eta = 3000 points at 640 x 480 (paper III-A)
+max_tilt_deg: 5.0           # "perpendicular to the vertical": a level top plus the pose error of a
+                            # mast camera (a few degrees of pitch from a floor fit or a wobbling mast)
+# Height tolerance at range r: height_tol_m + height_tol_per_m2 * r^2. The Kinect's axial error
+# is sigma = 1.4e-3 r^2 (Khoshelham & Elberink 2012) and its disparity steps r^2 / (8 f b)
+# = 2.87e-3 r^2 (f = 580 px, b = 0.075 m): 3 sigma + half a step = 5.6e-3 r^2. The constant is
+# the near-range floor of 1.5 cm (2-3 quantisation steps at 1-1.5 m plus the plane's flatness).
+height_tol_m: 0.015
+height_tol_per_m2: 0.0056
+histogram_bin_m: 0.01       # finer than the tolerance at the closest range (1.5 cm)
+# Organised clouds: a point belongs to a horizontal surface only if the normal of the surface through
+# it and the points 8 image rows and columns away (at 480 rows) is within 10 deg of vertical. Measured
+# on simulated Kinect frames (noise on): range noise runs along the rays, nearly level for tops seen
+# at 2-3 m, so their normals stay within a few degrees; walls, seen at any angle, are near 90 deg.
+slope_probe_px: 8
+max_slope_deg: 10.0
+# Tops are only measured out to 3.5 m: the paper found its method reliable to about 3 m, and beyond
+# 3.5 m the Kinect's depth steps (3.5 cm there, 4.6 cm at 4 m) make a wall's points look locally level.
+# An edge farther than this is never confirmed, like one cut by the image border.
+max_surface_range_m: 3.5
+working_points: 80000       # a 640 x 480 frame is strided by 2 (76800 points): the 16-33 ms budget
+min_valid_points: 100       # fewer finite points than this is no depth frame
+# Euclidean clustering on a grid (paper: "each planar patch is clustered"). The gap bridges the
+# spacing of strided points on a top seen at 3 m (the paper's working range): 2 px x 3 m / 580 px
+# / sin(10 deg) = 6 cm; two tables closer than 9 cm are one docking surface anyway.
+cluster_cell_m: 0.03
+cluster_gap_m: 0.09
+ransac_voxel_m: 0.03        # deps.md: voxelise before open3d's segment_plane
+ransac_distance_m: 0.02     # inlier distance of a plane: the tolerance at 1.5 m (0.015 + 0.0056*1.5^2)
+ransac_iterations: 500      # segment_plane stops early at its 0.99999999 probability (deps.md)
+ransac_max_planes: 8        # floor, walls, a few tops
+
+# --- Floor (when the cloud comes without a camera pose) ----------------------------------------
+floor_max_angle_deg: 60.0   # floor normal within this of the camera's up (-y): cameras pitched up to 60 deg
+floor_below_margin_m: 0.05  # the floor is the lowest surface: points this far below it (or the range
+floor_max_below_fraction: 0.02  # tolerance, if larger) may be at most 2 % of the cloud (noise, reflections)
+floor_min_points: 3000      # as eta: a floor patch at least as large as a table top
+
+# --- III-B shape ----------------------------------------------------------------------------------
+shape_grid_px: 200          # hull raster: 200 px across whatever its size (0.5 cm at 1 m)
+circle_tol_frac: 0.04       # hull points within 4 % of the radius (or 1.5 cm) lie on the circle:
+circle_tol_m: 0.015         # the hull of noisy points at 3 m deviates by about 2 sigma = 2.5 cm on r = 0.6 m
+circle_min_outline_fraction: 0.6  # a whole top seen: the outline follows the circle almost all round;
+circle_min_arc_deg: 150.0         # a rectangle's outline touches its circumcircle only near the corners (< 10 %)
+circle_ransac_iterations: 200     # triples: with half the outline on the circle, 200 draws miss with p < 1e-12
+
+# --- III-C corners and edges -------------------------------------------------------------------
+corner_method: min_area_rect  # Table I: minimum-area rectangle (faster and fewer spurious corners) or hough_lines
+rect_trim_fraction: 0.002   # quantile trimmed off each side: 2.4 mm on a 1.2 m top, drops stray returns
+grid_cell_m: 0.02           # Hough-lines grid (3x3 morphology on it, as the paper)
+edge_step_m: 0.025          # lambda step of Eq. (1): the box slides in 2.5 cm strips
+edge_probe_m: 0.08          # an edge is confirmed by probing 8 cm inside and outside it (> 2 strided pixels at 3 m)
+# A pixel with no return beyond an edge shows the top ended only where a top would have returned:
+# depth sensors lose horizontal surfaces at grazing incidence (the simulated Kinect at 80 deg from
+# the normal; Kinect v1 returns thin out from about 75 deg), so beyond 75 deg "no return" proves nothing.
+edge_max_incidence_deg: 80.0
+# Beyond where the top itself is seen, its front face (looking at the camera) still shows the edge:
+# points within 3 cm of the edge's line, 1 to 6 cm below the top (tops are 18-50 mm thick), with
+# no gap over 5 cm (two sweep steps), extend a straight edge past the rectangle fitted to the top.
+face_depth_m: 0.06
+face_min_below_m: 0.01
+face_band_m: 0.03
+face_max_gap_m: 0.05
+
+# --- III-E safe locations (ADA knee and toe clearance box) ---------------------------------------
+box_height_m: 0.6604        # 26 in (paper III-E, from ADA 306)
+box_width_m: 0.762          # 30 in
+box_depth_m: 0.4826         # 19 in
+box_floor_margin_m: 0.03    # the floor is not an obstacle: ignore points within 3 cm (or the range tolerance) of it
+# The box is tested 1.5 cm larger to the sides and inward: the error of a location itself
+# (edges and corners of the fits at 1.5-3 m: 1-2 cm on synthetic and simulated Kinect frames).
+box_margin_m: 0.015
+box_max_points: 20          # at 640 x 480: a 5 cm leg at 3 m shows 1000+ px, noise a handful
+corner_clearance_m: 0.0     # the box stays within the edge; the corner itself is excluded by that
+min_edge_support: 0.8       # a location needs 80 % of the edge under its box confirmed as a seen edge
+
+# --- Object anchoring (III-E.2) --------------------------------------------------------------------
+object_min_above_m: 0.02    # Gamma: 2 cm ...
+object_max_above_m: 0.15    # ... to 15 cm above the surface (paper III-E.2)
+object_min_points: 150      # at 640 x 480: a 9 cm mug at 2.5 m covers about 300 px
+object_cell_m: 0.01
+object_gap_m: 0.03          # objects on one table stand further apart than 3 cm
+object_min_radius_m: 0.025  # espresso cup
+object_max_radius_m: 0.2    # large dinner plate / serving bowl
+
+# --- Beyond the paper: observation, confidence, clear floor space ---------------------------------
+box_samples_depth: 5        # box volume sampled every 10 cm (9 x 5 x 6 samples)
+box_samples_height: 6
+free_min_observed_fraction: 0.3   # "free" needs rays through 30 % of the box: under the far edge of a
+                                  # table the camera sees only below the near edge's line of sight
+depth_block_px: 2           # depth image reduced by the nearest of 2 x 2 pixels (conservative)
+plane_rms_scale_m: 0.02     # plane quality 1/2 at 2 cm rms (the Kinect's 3 sigma at 2 m)
+floor_space_length_m: 1.219 # ADA 305.3 clear floor space 48 in ...
+floor_space_width_m: 0.762  # ... by 30 in
+floor_clear_min_height_m: 0.05   # a threshold strip or cable is no obstacle
+floor_clear_max_height_m: 0.686  # ADA 306.3 knee clearance 27 in
+floor_clear_max_points: 20
+floor_clear_min_observed: 0.5
