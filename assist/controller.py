@@ -22,8 +22,7 @@ class ControllerConfig:
     k_theta_per_m: float = param(7.0, gt=0.0, doc="Kanayama K_theta: heading gain (per m)")
     max_speed_mps: float = param(0.8, gt=0.0)
     max_turn_radps: float = param(1.2, gt=0.0)
-    settle_position_m: float = param(0.01, gt=0.0, doc="end-of-trajectory settling tolerance")
-    settle_heading_deg: float = param(0.5, gt=0.0)
+    settle_position_m: float = param(0.01, gt=0.0, doc="end-of-trajectory settling tolerance (along-track)")
     settle_timeout_s: float = param(3.0, ge=0.0)
     settle_speed_mps: float = param(0.05, gt=0.0, doc="speed cap while settling on the final pose")
 
@@ -59,12 +58,17 @@ def kanayama(pose: Pose2D, ref: Reference, cfg: ControllerConfig) -> tuple[float
 
 
 def settle(pose: Pose2D, goal: Pose2D, cfg: ControllerConfig) -> tuple[float, float]:
-    """Creep onto a final pose after the trajectory ended: drive along the heading to cancel the
-    along-track error, steer to cancel cross-track and heading error at that low speed."""
-    ex, ey, eth = tracking_errors(pose, Reference(*goal.as_tuple(), 0.0, 0.0))
+    """Creep along the chair's own heading onto the goal's along-track position after the trajectory ended.
+
+    Only the along-track error is corrected, at no more than `settle_speed_mps` and never past the goal
+    (the speed is proportional to the remaining error, a first-order approach that cannot overshoot at
+    the controller rate). It never steers: turning on the spot near the dock swings the footrest and the
+    base's corners sideways toward table legs, and a cross-track error cannot be removed by a
+    differential-drive chair without driving a curve anyway. A pose still off in cross-track or heading
+    is the caller's to judge (the episode backs out to the staging pose and approaches again)."""
+    ex, _, _ = tracking_errors(pose, Reference(*goal.as_tuple(), 0.0, 0.0))
     v = max(-cfg.settle_speed_mps, min(cfg.settle_speed_mps, cfg.k_x_per_s * ex))
-    w = cfg.k_theta_per_m * cfg.settle_speed_mps * math.sin(eth) + abs(v) * cfg.k_y_per_m2 * ey * math.copysign(1.0, v or 1.0)
-    return clip_command(v, w, cfg.max_speed_mps, cfg.max_turn_radps)
+    return clip_command(v, 0.0, cfg.max_speed_mps, cfg.max_turn_radps)
 
 
 def clip_command(v: float, w: float, v_max: float, w_max: float) -> tuple[float, float]:

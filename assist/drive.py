@@ -3,7 +3,6 @@ odometry, watch for new obstacles, record the track and every contact."""
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -36,7 +35,7 @@ class Track:
 
 @dataclass(frozen=True)
 class FollowResult:
-    status: str              # "done", "blocked", "switch" (the monitor handed over a new plan), "timeout"
+    status: str              # "done", "blocked", "switch" (the monitor handed over a new plan), "timeout", "cancelled"
     t_end_s: float           # sim time at the end
     final_error: tuple[float, float, float]  # along, cross, heading of the goal in the chair's (odometry) frame
     new_plan: object = None  # with "switch"
@@ -45,16 +44,35 @@ class FollowResult:
 class Driver:
     """Binds a World, the controller config and a Track; `follow()` runs one trajectory."""
 
-    def __init__(self, world, ctrl: ControllerConfig, track: Track, record_hz: float, deadline_s: float):
+    def __init__(self, world, ctrl: ControllerConfig, track: Track, record_hz: float, deadline_s: float,
+                 stop_at_s: float | None = None):
         self.world, self.ctrl, self.track = world, ctrl, track
         self.steps = max(1, round(1.0 / (ctrl.rate_hz * world.time_step_s)))
         self.dt = self.steps * world.time_step_s
         self.record_every = max(1, round(1.0 / (record_hz * self.dt)))
         self.deadline_s = deadline_s
+        # The user's stop request (sim time): every follow() checks it at each control tick, so the
+        # chair starts braking within one tick of it (the monitor runs far less often).
+        self.stop_at_s = stop_at_s
+        self._events: list = []   # (sim time, fn(world)), due first
         self._tick = 0
         self.last_cmd = (0.0, 0.0)
 
+    def schedule(self, t_s: float, fn: Callable) -> None:
+        """Run `fn(world)` at the first control tick at or after sim time `t_s` (e.g. put an obstacle in the
+        way while the chair drives; sim.world.World.add_solid)."""
+        self._events.append((float(t_s), fn))
+        self._events.sort(key=lambda e: e[0])
+
+    def _run_due(self) -> None:
+        while self._events and self.world.sim_time_s >= self._events[0][0]:
+            self._events.pop(0)[1](self.world)
+
+    def stop_requested(self) -> bool:
+        return self.stop_at_s is not None and self.world.sim_time_s >= self.stop_at_s
+
     def _apply(self, v: float, w: float, phase: str) -> None:
+        self._run_due()
         self.world.drive(v, w)
         self.world.step(self.steps)
         self.last_cmd = (v, w)
@@ -88,7 +106,8 @@ class Driver:
                monitor_every_s: float = 0.5, settle_on_end: bool = True) -> FollowResult:
         """Track `traj` (planning.types.Trajectory, odometry frame). `monitor(pose, t_traj)` is called
         every `monitor_every_s`: "blocked" ends the follow (the caller brakes), a plan (anything with a
-        `.trajectory`) is handed back as "switch" without stopping, None goes on."""
+        `.trajectory`) is handed back as "switch" without stopping, None goes on. A stop request
+        (`stop_at_s`) ends it as "cancelled" at the next tick, still moving (the caller brakes)."""
         ctrl = self.ctrl
         goal = Pose2D(float(traj.x_m[-1]), float(traj.y_m[-1]), float(traj.yaw_rad[-1]))
         t, next_check = 0.0, monitor_every_s
@@ -97,6 +116,8 @@ class Driver:
                 self.brake(1.0, phase)
                 return FollowResult("timeout", self.world.sim_time_s, tracking_errors(self.world.odometry(), _ref(goal)))
             pose = self.world.odometry()
+            if self.stop_requested():
+                return self._cancelled(pose, goal)
             if monitor is not None and t >= next_check:
                 next_check += monitor_every_s
                 verdict = monitor(pose, t)
@@ -109,16 +130,22 @@ class Driver:
             self._apply(v, w, phase)
             t += self.dt
         if settle_on_end:
+            # Straight creep onto the goal's along-track position (controller.settle): it never steers,
+            # so it cannot swing the chair into a leg, and it stops within tolerance instead of hunting.
             t_end = self.world.sim_time_s + ctrl.settle_timeout_s
             while self.world.sim_time_s < min(t_end, self.deadline_s):
                 pose = self.world.odometry()
-                ex, ey, eth = tracking_errors(pose, _ref(goal))
-                if math.hypot(ex, ey) <= ctrl.settle_position_m and abs(eth) <= math.radians(ctrl.settle_heading_deg):
+                if self.stop_requested():
+                    return self._cancelled(pose, goal)
+                if abs(tracking_errors(pose, _ref(goal))[0]) <= ctrl.settle_position_m:
                     break
-                v, w = settle(pose, goal, ctrl)
-                self._apply(v, w, phase)
+                self._apply(*settle(pose, goal, ctrl), phase)
         self.hold(0.2, phase)
         return FollowResult("done", self.world.sim_time_s, tracking_errors(self.world.odometry(), _ref(goal)))
+
+    def _cancelled(self, pose: Pose2D, goal: Pose2D) -> FollowResult:
+        self.record("cancel")   # the pose and speed at the moment of the request, for the brake distance
+        return FollowResult("cancelled", self.world.sim_time_s, tracking_errors(pose, _ref(goal)))
 
 
 def _ref(p: Pose2D) -> Reference:

@@ -1,37 +1,38 @@
 """One docking episode as an explicit state machine, wiring sim, perception and planning.
 
-perceive -> choose -> plan -> drive (re-perceiving; refine the dock pose near the staging pose)
+perceive -> choose -> plan -> drive (re-perceiving; refine the dock pose once, at the staging pose)
 -> final approach -> docked. Named outcomes: docked, no_location, planning_failed, blocked,
 timeout, cancelled, and misaligned (the approach ended outside the pose tolerance on every
-try). A failed approach retreats to the staging pose and tries again, up to
-`retries` times; after the last failure the chair is back at the staging pose, never half
-under a table. Every contact of the chair (or its user) with anything but the floor is
+try). An obstacle on the remaining path stops the chair ("blocked"); blocked means it then found
+no way on. A failed approach retreats to the staging pose and tries again, up to `retries` times;
+after the last failure the chair is back at the staging pose, never half under a table (the
+retreat also runs after a time-out). A cancel request is checked at every control tick and
+brakes at once. Every contact of the chair (or its user) with anything but the floor is
 recorded and fails the episode.
 """
 
 from __future__ import annotations
 
 import math
-import sys
 import time
 from dataclasses import dataclass, field
 from enum import Enum
 
 import numpy as np
 
-from assist.drive import Driver, Track
+from assist.controller import Reference, tracking_errors
+from assist.drive import Driver, FollowResult, Track
 from assist.episode_config import EpisodeConfig
 from assist.episode_metrics import EpisodeResult, SeenLocation, episode_metrics
-from assist.sensing import Candidate, nearest, oracle_candidates, perceive_in_odometry, odom_to_world
+from assist.sensing import Candidate, map_points, nearest, oracle_candidates, perceive_in_odometry, odom_to_world
 from assist.stack import Stack
-from common.errors import DockassistError
 from common.geometry import Pose2D
-from planning.errors import PlanningError
+from planning.errors import NoPathFound, PlanningError
 from planning.occupancy import OccupancyGrid, ObstaclePolygon
 from planning.planner import plan_docking
 from planning.straight import plan_straight
 from planning.validity import StateValidity
-from sim.oracle import ground_truth
+from sim.camera import camera_pose_world
 from sim.world import World
 
 
@@ -72,14 +73,20 @@ class Episode:
     """Runs one episode in `world`; `run()` returns an EpisodeResult."""
 
     def __init__(self, world: World, stack: Stack, truth, rng: np.random.Generator, *, target=None,
-                 progress=None, cancel_at_s: float | None = None):
+                 progress=None, cancel_at_s: float | None = None, events=()):
+        """`events`: (sim time, fn(world)) pairs run at the first control tick at or after their time,
+        e.g. an obstacle put in the way (World.add_solid) while the chair drives."""
         self.w, self.k, self.truth, self.rng = world, stack, truth, rng
         self.cfg: EpisodeConfig = stack.episode
         self.target = target
         self.progress = progress
         self.cancel_at_s = cancel_at_s
         self.track = Track()
-        self.driver = Driver(world, stack.controller, self.track, self.cfg.record_hz, self.cfg.timeout_s)
+        self.driver = Driver(world, stack.controller, self.track, self.cfg.record_hz, self.cfg.timeout_s,
+                             stop_at_s=cancel_at_s)
+        for t_s, fn in events:
+            self.driver.schedule(t_s, fn)
+        self._merged_solids: set = set()   # oracle perception: bodies added while running, already in the map
         odom = world.odometry()
         half = self.cfg.map_half_size_m
         bounds = (odom.x_m - half, odom.y_m - half, odom.x_m + half, odom.y_m + half)
@@ -97,11 +104,16 @@ class Episode:
         cfg, w = self.cfg, self.w
         odom, true = w.odometry(), w.true_pose()
         if self.k.episode.perception == "oracle":
-            if not self.s.candidates:
-                o2w = odom_to_world(odom, true)
-                w2o = o2w.inverse()
-                obst = [ObstaclePolygon(np.array([w2o.compose(Pose2D(x, y, 0)).as_tuple()[:2] for x, y in s.footprint()]),
-                                        s.z_min, s.z_max, f"{s.owner} {s.part}") for s in w.scene.solids()]
+            # Perfect perception: the scene's exact solids at the first call, and every solid added to the
+            # world since (World.add_solid) as soon as it is there.
+            solids = [] if self.s.candidates else list(w.scene.solids())
+            added = getattr(w, "added_solids", {})
+            solids += [sd for b, sd in added.items() if b not in self._merged_solids]
+            self._merged_solids |= set(added)
+            if solids:
+                w2o = odom_to_world(odom, true).inverse()
+                obst = [ObstaclePolygon(np.array([w2o.compose(Pose2D(x, y, 0)).as_tuple()[:2] for x, y in sd.footprint()]),
+                                        sd.z_min, sd.z_max, f"{sd.owner} {sd.part}") for sd in solids]
                 self._set_grid(self.s.grid.with_polygons(obst))
             return oracle_candidates(self.truth, odom, true)
         t0 = time.perf_counter()
@@ -109,17 +121,19 @@ class Episode:
                                                          height_px=cfg.monitor_height_px)
         result, cands, pts = perceive_in_odometry(frame, odom, w.camera_config, self.k.perception, self.k.chair, self.rng)
         self.s.perception_ms.append((time.perf_counter() - t0) * 1e3)
-        self._set_grid(self.s.grid.with_points(pts))
+        self._set_grid(self.s.grid.with_points(map_points(pts, camera_pose_world(odom, w.camera_config),
+                                                          w.camera_config, cfg)))
         return cands
 
     def _set_grid(self, grid: OccupancyGrid) -> None:
         self.s.grid = grid
         self.s.validity = StateValidity(grid, self.k.chair)
 
-    def _plan(self, c: Candidate, v0: float = 0.0):
+    def _plan(self, c: Candidate, v0: float = 0.0, start: Pose2D | None = None):
         t0 = time.perf_counter()
+        start = start if start is not None else self.w.odometry()
         try:
-            plan = plan_docking(self.s.validity, self.w.odometry(), c.dock_pose, c.staging_pose, self.k.planner, v0_mps=v0)
+            plan = plan_docking(self.s.validity, start, c.dock_pose, c.staging_pose, self.k.planner, v0_mps=v0)
         finally:
             self.s.planning_ms.append((time.perf_counter() - t0) * 1e3)
         self.s.plans.append(plan.summary())
@@ -128,8 +142,15 @@ class Episode:
         return plan
 
     def _check_cancel(self):
-        if self.cancel_at_s is not None and self.w.sim_time_s >= self.cancel_at_s:
-            raise _End(Outcome.CANCELLED, f"cancelled by the user at t={self.w.sim_time_s:.2f} s")
+        if self.driver.stop_requested():
+            raise _End(Outcome.CANCELLED, f"cancelled by the user at t={self.cancel_at_s:.2f} s")
+
+    def _follow(self, traj, phase: str, **kw):
+        """Driver.follow; a stop request (checked at every control tick) ends the episode as cancelled."""
+        res = self.driver.follow(traj, phase, **kw)
+        if res.status == "cancelled":
+            self._check_cancel()
+        return res
 
     # ------------------------------------------------------------------ states
     def _choose(self, cands) -> list[Candidate]:
@@ -159,40 +180,69 @@ class Episode:
             return plan
         raise _End(Outcome.PLANNING_FAILED, "; ".join(errors[:3]))
 
+    def _refine_due(self, traj, t: float, pose: Pose2D) -> bool:
+        """Refine once, when the chair has reached the staging pose and faces the table: perception is
+        most accurate there (measured over the shipped scenes: the dock pose's error across the edge
+        falls from 1.5-3 cm and up to 2-5 deg at 1-1.5 m before the staging pose to 0.3-0.5 cm and
+        under 0.7 deg at it), and the straight final approach is still ahead to absorb a correction."""
+        if not self.cfg.refine or self.s.refined:
+            return False
+        c = self.s.chosen
+        t_approach = next((p.t0_s for p in traj.pieces if p.kind == "approach"), 0.0)
+        if t < t_approach:
+            return False
+        rel = pose.relative_to(c.staging_pose)
+        return abs(rel.yaw_rad) <= math.radians(self.cfg.match_heading_deg) and rel.x_m <= self.cfg.refine_window_m
+
+    def _refine(self, traj, t: float):
+        """Perceive in full at the staging pose; a fresh detection of the chosen location replaces it and
+        the chair replans (returns the plan), else it goes on with the current one (None).
+
+        The new plan starts from the reference state of the current trajectory at `t` (on the approach
+        line, at its speed), not from the measured pose: the controller is still pulling the chair onto
+        that line after the last curve (a few cm behind it), and a plan from the measured pose would
+        count that transient as being off the line and back up to a new staging pose. From the
+        reference, a refinement within the planner's on-approach tolerance is a straight line on."""
+        s, c = self.s, self.s.chosen
+        s.refined = True
+        fresh = self._perceive(full=True)
+        hit = nearest(fresh, c.location, self.cfg.match_distance_m, math.radians(self.cfg.match_heading_deg))
+        if hit is None or hit.status != "free":
+            self._enter("refine_skipped", "the chosen location was not seen again")
+            return None
+        shift = math.hypot(hit.location.x_m - c.location.x_m, hit.location.y_m - c.location.y_m)
+        if shift > self.cfg.refine_max_shift_m:
+            self._enter("refine_skipped", f"the fresh detection lies {shift * 100:.1f} cm away: another location")
+            return None
+        try:
+            ref = traj.at_time(t)
+            plan = self._plan(hit, v0=ref.v_mps, start=ref.pose)
+        except PlanningError as e:
+            self._enter("refine_skipped", f"no plan to the refined pose: {e}")
+            return None
+        self._enter("refine", f"dock pose moved {shift * 100:.1f} cm; {plan.path.length_m:.2f} m via {plan.planner}, "
+                    f"{plan.path.cusps} cusp(s)")
+        s.chosen = hit
+        s.chosen_world = odom_to_world(self.w.odometry(), self.w.true_pose()).compose(hit.location)
+        s.replans += 1
+        return plan
+
     def _monitor(self, plan_box: list):
-        """Called by the driver while moving: merge fresh frames, refine near the staging pose, and
+        """Called by the driver while moving: merge fresh frames, refine at the staging pose, and
         answer with "blocked", a new trajectory, or None to go on."""
         def check(pose: Pose2D, t: float):
-            self._check_cancel()
-            s, c = self.s, self.s.chosen
-            near_staging = math.hypot(pose.x_m - c.staging_pose.x_m, pose.y_m - c.staging_pose.y_m) < 0.5
-            if near_staging and self.cfg.refine and not s.refined:
-                s.refined = True
-                fresh = self._perceive(full=True)
-                hit = nearest(fresh, c.location, self.cfg.match_distance_m, math.radians(self.cfg.match_heading_deg))
-                if hit is not None and hit.status == "free":
-                    shift = math.hypot(hit.location.x_m - c.location.x_m, hit.location.y_m - c.location.y_m)
-                    if shift <= self.cfg.refine_max_shift_m:
-                        self._enter("refine", f"dock pose moved {shift * 100:.1f} cm")
-                        s.chosen = hit
-                        s.chosen_world = odom_to_world(self.w.odometry(), self.w.true_pose()).compose(hit.location)
-                        return self._replan(pose)
+            traj = plan_box[0].trajectory
+            if self._refine_due(traj, t, pose):
+                plan = self._refine(traj, t)
+                if plan is not None:
+                    return plan
             else:
                 self._perceive(full=False)
-            traj = plan_box[0].trajectory
             k = traj.index_at(t)
-            if s.validity.first_invalid(traj.poses[k:]) >= 0:
+            if self.s.validity.first_invalid(traj.poses[k:]) >= 0:
                 return "blocked"
             return None
         return check
-
-    def _replan(self, pose):
-        self.s.replans += 1
-        v0 = self.driver.last_cmd[0]
-        try:
-            return self._plan(self.s.chosen, v0=v0)
-        except PlanningError:
-            return "blocked"
 
     def _approach(self):
         """Plan from here and drive to the dock, re-perceiving on the way. An obstacle on the path
@@ -201,16 +251,22 @@ class Episode:
         self._enter("drive", f"{box[0].path.length_m:.2f} m via {box[0].planner}, {box[0].path.cusps} cusp(s)")
         stops = 0
         while True:
-            res = self.driver.follow(box[0].trajectory, "drive", monitor=self._monitor(box),
-                                     monitor_every_s=1.0 / self.cfg.monitor_hz)
+            res = self._follow(box[0].trajectory, "drive", monitor=self._monitor(box),
+                               monitor_every_s=1.0 / self.cfg.monitor_hz)
             if res.status == "switch":
                 box[0] = res.new_plan
                 continue
             if res.status != "blocked":
                 return res
+            self._enter("blocked", "obstacle on the path: braking, then replanning")
             self.driver.brake(self.cfg.brake_decel_mps2, "brake")
+            self._check_cancel()
+            at_dock = self._result_here()
+            if self._docked(at_dock):
+                # Stopped for something met in the last centimetres, already within the docking tolerance.
+                self._enter("stopped_docked", "stopped within the docking tolerance of the dock pose")
+                return at_dock
             stops += 1
-            self._enter("blocked", "obstacle on the path: stopped, replanning")
             self._perceive(full=True)
             if stops > self.cfg.retries:
                 return res
@@ -231,12 +287,48 @@ class Episode:
         if self.s.chosen is None or not self._on_approach_line():
             return
         self._enter("retreat", "back to the staging pose")
+        v, here = self.s.validity, self.w.odometry()
         try:
-            traj = plan_straight(self.s.validity, self.w.odometry(), self.s.chosen.staging_pose, self.k.planner)
+            if not v.is_valid_pose(here):
+                here = self._back_out(here)
+            traj = plan_straight(v, here, self.s.chosen.staging_pose, self.k.planner)
         except PlanningError as e:
             self._enter("retreat_failed", str(e))
             return
-        self.driver.follow(traj, "retreat")
+        self._follow_past_deadline(traj, "retreat")
+
+    def _back_out(self, here: Pose2D) -> Pose2D:
+        """The map says the chair cannot stand where it stands (a few cells of noise grazing its footprint
+        under the table, seen from close by): reverse straight along its own heading, ignoring only the
+        cells it stands on, to the first pose the map calls free. Straight back keeps the sides where
+        they are and only pulls the front away. Returns the pose reached."""
+        v = self.s.validity
+        step = v.resolution_m
+        back = next((k * step for k in range(1, int(self.k.chair.staging_distance_m / step) + 1)
+                     if v.is_valid_pose(here.advanced(-k * step))), None)
+        if back is None:
+            raise NoPathFound(here, self.s.chosen.staging_pose, "no free pose straight behind the chair")
+        traj = plan_straight(v.without_footprint_at(here), here, here.advanced(-back), self.k.planner)
+        self._enter("back_out", f"{back * 100:.0f} cm straight back, off map cells under the chair")
+        self._follow_past_deadline(traj, "retreat")
+        return self.w.odometry()
+
+    def _follow_past_deadline(self, traj, phase: str) -> None:
+        """Backing out is never cut short by the episode's time budget: a timed-out chair must not stay
+        half under the table."""
+        d = self.driver
+        deadline = d.deadline_s
+        d.deadline_s = max(deadline, self.w.sim_time_s + traj.duration_s + self.k.controller.settle_timeout_s + 1.0)
+        try:
+            self._follow(traj, phase)
+        finally:
+            d.deadline_s = deadline
+
+    def _result_here(self) -> FollowResult:
+        """The chair's pose against the chosen dock pose, as a finished follow would report it."""
+        goal = self.s.chosen.dock_pose
+        return FollowResult("done", self.w.sim_time_s,
+                            tracking_errors(self.w.odometry(), Reference(*goal.as_tuple(), 0.0, 0.0)))
 
     def _docked(self, res) -> bool:
         ex, ey, eth = res.final_error

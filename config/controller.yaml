@@ -9,8 +9,9 @@ k_y_per_m2: 12.0
 k_theta_per_m: 7.0
 max_speed_mps: 0.8      # above the planner's 0.6 m/s so feedback has headroom
 max_turn_radps: 1.2     # above the planner's 0.8 rad/s, same reason
-# Settling on the final pose after the trajectory ends: the targets of issue #5 are 3 cm and 2 deg.
+# Settling after the trajectory ends: a straight creep along the chair's heading removes the
+# along-track error only (assist/controller.py settle). 1 cm is a third of the 3 cm docking target
+# (config/episode.yaml); cross-track and heading errors are judged by the episode, never steered out here.
 settle_position_m: 0.01
-settle_heading_deg: 0.5
 settle_timeout_s: 3.0
 settle_speed_mps: 0.05

@@ -206,6 +206,14 @@ class OccupancyGrid:
         return self._replace(low_counts=low, high_counts=high, low_labels=low_lab, high_labels=high_lab,
                              labels=tuple(labels))
 
+    def cleared(self, low_cells, high_cells) -> "OccupancyGrid":
+        """This grid with the given cells ((rows, cols) index arrays per layer) emptied, e.g. the cells under
+        the chair's own footprint where it stands without touching anything (planning.validity)."""
+        low, high = self.low_counts.copy(), self.high_counts.copy()
+        low[low_cells[0], low_cells[1]] = 0.0
+        high[high_cells[0], high_cells[1]] = 0.0
+        return self._replace(low_counts=low, high_counts=high)
+
     def decayed(self, factor: float) -> "OccupancyGrid":
         """Every count scaled by `factor` in (0, 1]: old evidence fades unless new frames confirm it."""
         if not (0.0 < factor <= 1.0):

@@ -244,6 +244,22 @@ class StateValidity:
         out.sort(key=lambda ct: math.hypot(ct.x_m - x, ct.y_m - y))
         return out[:max_contacts]
 
+    def without_footprint_at(self, pose: Pose2D) -> "StateValidity":
+        """A validity on this map with every occupied cell the chair's parts touch at `pose` emptied (per
+        layer). For a chair that physically stands at `pose` without a contact those cells hold nothing
+        solid (depth noise, or a surface that only grazes a cell's corner), so leaving the pose may pass
+        through them; every other cell still counts."""
+        g = self.grid
+        cells = {"low": ([], []), "high": ([], [])}
+        for L in self._active:
+            for r in L.all_parts:
+                ii, jj = touching_cells(L.occ_array, g.origin_x_m, g.origin_y_m, self.resolution_m, r,
+                                        pose.x_m, pose.y_m, pose.yaw_rad)
+                cells[L.name][0].extend(ii.tolist())
+                cells[L.name][1].extend(jj.tolist())
+        as_idx = lambda c: (np.array(c[0], int), np.array(c[1], int))  # noqa: E731
+        return StateValidity(g.cleared(as_idx(cells["low"]), as_idx(cells["high"])), self.chair)
+
     def clearance_m(self, x: float, y: float, yaw: float, cap_m: float = 1.0) -> float:
         """Distance from the footprint (each layer's parts) to the nearest occupied cell square of that layer,
         0 when touching, at most `cap_m` (cells farther away are not examined)."""
