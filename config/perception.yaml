@@ -56,6 +56,18 @@ circle_tol_m: 0.015         # the hull of noisy points at 3 m deviates by about 
 circle_min_outline_fraction: 0.6  # a whole top seen: the outline follows the circle almost all round;
 circle_min_arc_deg: 150.0         # a rectangle's outline touches its circumcircle only near the corners (< 10 %)
 circle_ransac_iterations: 200     # triples: with half the outline on the circle, 200 draws miss with p < 1e-12
+# III-D refined (perception/rim_fit.py): the circle is refitted to the hull vertices where rays show the
+# real rim (probed outward every 1 cm, two Kinect pixels at 3 m, out to edge_probe_m), the other vertices
+# being lower bounds. At least 60 deg of rim evidence (a centre shifted toward the camera with a smaller
+# radius fits a short near arc as well; the lower bounds hold it from 60 deg on). Measured on the 4
+# simulated round-table views x 10 noisy frames (round_table_2_objects_3_chairs, round_table_3_chairs,
+# round_table_legs, two_tables "round"): far-rim error -4.3..-0.3 cm for the whole-hull fit (mean
+# -2.1), -1.5..+1.3 cm refitted (mean 0.0); radius -0.6..+0.7 cm, centre within 0.9 cm.
+rim_probe_step_m: 0.01
+# Past an outline facing away from the camera a missing return proves the top ended only where the
+# sensor would have seen the top: Kinect v1 returns thin out from about 75 deg from the normal.
+rim_no_return_max_deg: 75.0
+rim_min_arc_deg: 60.0
 
 # --- III-C corners and edges -------------------------------------------------------------------
 corner_method: min_area_rect  # Table I: minimum-area rectangle (faster and fewer spurious corners) or hough_lines
@@ -80,12 +92,21 @@ box_height_m: 0.6604        # 26 in (paper III-E, from ADA 306)
 box_width_m: 0.762          # 30 in
 box_depth_m: 0.4826         # 19 in
 box_floor_margin_m: 0.03    # the floor is not an obstacle: ignore points within 3 cm (or the range tolerance) of it
-# The box is tested 1.5 cm larger to the sides and inward: the error of a location itself
-# (edges and corners of the fits at 1.5-3 m: 1-2 cm on synthetic and simulated Kinect frames).
-box_margin_m: 0.015
+# The box is tested 1 cm larger to the sides and inward, for the error of the free stretch's ends.
+# Measured with no margin on the 12 shipped scenes, every viewpoint, 10 noisy frames each (290 frames),
+# against the oracle's free intervals: straight edges' ends reach past the true ones by p95 0.0 cm,
+# at most 2.3 cm where the obstacle is seen (20 more ends, 10-20 cm, lie where a chair pushed in
+# under the top is hidden); round edges' by p95 2.1-3.9 cm (range noise smears a leg or a chair
+# along the rays). Seats spread with equal gaps seldom sit at an end: boxes touching something in
+# the true geometry were 9 with no margin, 4 at 0.5 cm, 1 at 0.75 cm, none from 1.0 cm on.
+box_margin_m: 0.01
 box_max_points: 20          # at 640 x 480: a 5 cm leg at 3 m shows 1000+ px, noise a handful
 corner_clearance_m: 0.0     # the box stays within the edge; the corner itself is excluded by that
 min_edge_support: 0.8       # a location needs 80 % of the edge under its box confirmed as a seen edge
+# Free stretches are searched with the box centre every 5 mm (the ground-truth oracle's sweep step; the
+# strips of Eq. (1) stay at edge_step_m): a free stretch a few centimetres long between two legs shows,
+# and its ends are known to 5 mm.
+sweep_step_m: 0.005
 
 # --- Object anchoring (III-E.2) --------------------------------------------------------------------
 object_min_above_m: 0.02    # Gamma: 2 cm ...
@@ -106,6 +127,12 @@ plane_rms_scale_m: 0.02     # plane quality 1/2 at 2 cm rms (the Kinect's 3 sigm
 floor_space_length_m: 1.219 # ADA 305.3 clear floor space 48 in ...
 floor_space_width_m: 0.762  # ... by 30 in
 floor_clear_min_height_m: 0.05   # a threshold strip or cable is no obstacle
-floor_clear_max_height_m: 0.686  # ADA 306.3 knee clearance 27 in
+# Up to the top of the seated user: the tallest body part in config/wheelchair.yaml (torso, 1.35 m) plus
+# 15 cm for posture and depth noise (the planner's head_height_m, 1.50 m). A wall 5 cm behind a desk's
+# back edge stands above the knee height only; the chair's torso would still hit it.
+floor_clear_head_margin_m: 0.15
 floor_clear_max_points: 20
 floor_clear_min_observed: 0.5
+# A location whose clear floor space is seen blocked is no docking location: "drop" removes it (and says
+# so in the refusals, code floor_space_blocked); "keep" reports it with floor_clear false.
+floor_blocked: drop

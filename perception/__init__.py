@@ -10,6 +10,7 @@ Alignment Information for Assistive Wheelchairs"), with its numbers as defaults
 - shape         III-B rectangular or circular (Hough circle on the hull's grid)
 - edges         III-C corners (minimum-area rectangle or Hough lines), edge samples and which were seen
 - round_boundary III-D RANSAC circle and its boundary points
+- rim_fit       III-D refined: the circle refitted where rays show the real rim, the rest as lower bounds
 - objects       III-E.2 object anchors (plates, bowls, mugs)
 - safe_locations III-E box sweep, free stretches, disjoint seats, observation, clear floor space
 - visibility    ray reasoning on the depth image (was a point seen?)

@@ -49,6 +49,9 @@ class PerceptionConfig:
     circle_min_outline_fraction: float = param(0.6, gt=0.0, le=1.0)
     circle_min_arc_deg: float = param(150.0, gt=0.0, le=360.0)
     circle_ransac_iterations: int = param(200, ge=10)
+    rim_probe_step_m: float = param(0.01, gt=0.0, le=0.1, doc="step of the outward probes that show a round top's rim")
+    rim_no_return_max_deg: float = param(75.0, gt=0.0, lt=90.0, doc="no return proves a rim only below this incidence")
+    rim_min_arc_deg: float = param(60.0, gt=0.0, le=360.0, doc="rim evidence needed to refit the circle")
     # III-C corners and edges.
     corner_method: Literal["min_area_rect", "hough_lines"] = "min_area_rect"
     rect_trim_fraction: float = param(0.002, ge=0.0, lt=0.1)
@@ -65,10 +68,11 @@ class PerceptionConfig:
     box_width_m: float = param(0.762, gt=0.0, doc="30 in")
     box_depth_m: float = param(0.4826, gt=0.0, doc="19 in")
     box_floor_margin_m: float = param(0.03, ge=0.0, le=0.3)
-    box_margin_m: float = param(0.015, ge=0.0, le=0.3)
+    box_margin_m: float = param(0.01, ge=0.0, le=0.3)
     box_max_points: int = param(20, ge=0, doc="at 640 x 480, scaled like eta")
     corner_clearance_m: float = param(0.0, ge=0.0)
     min_edge_support: float = param(0.8, ge=0.0, le=1.0)
+    sweep_step_m: float = param(0.005, gt=0.0, le=0.1, doc="box-centre step of the free-stretch search")
     # Objects on the surface (object anchoring).
     object_min_above_m: float = param(0.02, ge=0.0, doc="Gamma lower bound: 2 cm")
     object_max_above_m: float = param(0.15, gt=0.0, doc="Gamma upper bound: 15 cm")
@@ -85,10 +89,11 @@ class PerceptionConfig:
     plane_rms_scale_m: float = param(0.02, gt=0.0)
     floor_space_length_m: float = param(1.219, gt=0.0, doc="ADA 305.3: 48 in")
     floor_space_width_m: float = param(0.762, gt=0.0, doc="ADA 305.3: 30 in")
-    floor_clear_min_height_m: float = param(0.05, ge=0.0)
-    floor_clear_max_height_m: float = param(0.686, gt=0.0, doc="ADA 306.3: 27 in knee clearance")
+    floor_clear_min_height_m: float = param(0.05, ge=0.0, le=0.3)
+    floor_clear_head_margin_m: float = param(0.15, ge=0.0, le=1.0, doc="above the chair's tallest part")
     floor_clear_max_points: int = param(20, ge=0, doc="at 640 x 480, scaled like eta")
     floor_clear_min_observed: float = param(0.5, ge=0.0, le=1.0)
+    floor_blocked: Literal["drop", "keep"] = "drop"
 
     def check(self):
         if self.max_height_m <= self.min_height_m:
@@ -99,8 +104,6 @@ class PerceptionConfig:
             raise FieldProblem("object_max_above_m", "must exceed object_min_above_m")
         if self.object_max_radius_m <= self.object_min_radius_m:
             raise FieldProblem("object_max_radius_m", "must exceed object_min_radius_m")
-        if self.floor_clear_max_height_m <= self.floor_clear_min_height_m:
-            raise FieldProblem("floor_clear_max_height_m", "must exceed floor_clear_min_height_m")
         if self.box_floor_margin_m >= self.box_height_m:
             raise FieldProblem("box_floor_margin_m", "must be below box_height_m")
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -14,6 +15,7 @@ from perception.confidence import confidence, plane_quality
 from perception.edges import (EdgeGeom, TopGrid, circle_edge, confirm_edge, extend_along_face, face_points, rect_edges,
                               rect_hough, rect_min_area, runs, uncontradicted, without_thin_strips)
 from perception.objects import ObjectAnchor, find_objects, nearest_edge_point
+from perception.rim_fit import refine_round_top
 from perception.safe_locations import (BoxContext, box_corners, count_along_edge, count_in_boxes, floor_clear,
                                        free_intervals, observed_fraction, pack, placements, seat_spacing, support_at)
 from perception.shape import classify, polygon_area
@@ -38,15 +40,26 @@ class Scales:
     object_min: float
 
 
-def _context(P, ranges, patch_xy, height, view, scales: Scales, cfg: PerceptionConfig) -> BoxContext:
+def floor_top_m(chair: WheelchairConfig, cfg: PerceptionConfig) -> float:
+    """Highest point the chair or its seated user reaches, plus the configured margin."""
+    return max(p.z1_m for p in chair.parts) + cfg.floor_clear_head_margin_m
+
+
+def _context(P, ranges, patch_index, height, view, scales: Scales, cfg: PerceptionConfig,
+             chair: WheelchairConfig) -> BoxContext:
+    """The points that can fall in this structure's boxes or clear floor spaces: near it, between
+    the floor and the seated user's head, not its own top."""
+    patch_xy = P[patch_index, :2]
     reach = cfg.floor_space_length_m + cfg.box_width_m
     lo, hi = patch_xy.min(axis=0) - reach, patch_xy.max(axis=0) + reach
     x, y = P[:, 0], P[:, 1]
     z_lo = min(cfg.box_floor_margin_m, cfg.floor_clear_min_height_m)  # the floor itself never counts
-    z_hi = max(cfg.box_height_m, cfg.floor_clear_max_height_m)
+    top = floor_top_m(chair, cfg)
+    z_hi = max(cfg.box_height_m, top)
     near = (x >= lo[0]) & (x <= hi[0]) & (y >= lo[1]) & (y <= hi[1]) & (P[:, 2] > z_lo) & (P[:, 2] < z_hi)
+    near[patch_index] = False
     return BoxContext(P[near], ranges[near], height, scales.weight, scales.box_max, scales.floor_max, view,
-                      cfg).with_box_points()
+                      cfg, top).with_box_points()
 
 
 def _anchor_positions(anchors: list[ObjectAnchor], edges: list[EdgeGeom], cfg: PerceptionConfig) -> dict[int, list[float]]:
@@ -70,6 +83,19 @@ def _in_interval(a: float, c0: float, c1: float, period: float | None, slack: fl
     return None
 
 
+def _disjoint(seats: list[tuple[float, bool]], spacing: float, period: float | None) -> list[tuple[float, bool]]:
+    """Seats of one edge whose boxes do not overlap: two free stretches a few millimetres apart each
+    get their seats, which may share the space of one chair. Anchors first, then along the edge."""
+    out: list[tuple[float, bool]] = []
+    for pos, is_anchor in sorted(seats, key=lambda x: (not x[1], x[0])):
+        def gap(a: float) -> float:
+            d = abs(pos - a)
+            return min(d % period, period - d % period) if period else d
+        if all(gap(a) >= spacing - 1e-9 for a, _ in out):
+            out.append((pos, is_anchor))
+    return sorted(out)
+
+
 def dock_structure(sid: int, patch: SurfacePatch, P: np.ndarray, ranges: np.ndarray, view: DepthView | None,
                    scales: Scales, cfg: PerceptionConfig, chair: WheelchairConfig, rng: np.random.Generator,
                    lap=lambda stage: None):
@@ -78,6 +104,9 @@ def dock_structure(sid: int, patch: SurfacePatch, P: np.ndarray, ranges: np.ndar
     xy = P[patch.index, :2]
     H = patch.height_m
     shape = classify(xy, cfg, rng)
+    if shape.shape == "circular":
+        c, r, _ = refine_round_top(shape.hull, shape.center_xy, shape.radius_m, H, view, cfg, rng)
+        shape = dataclasses.replace(shape, center_xy=c, radius_m=r)
     lap("shape")
     top = TopGrid(xy, cfg.cluster_cell_m, cfg.cluster_gap_m)
     if shape.shape == "circular":
@@ -98,7 +127,7 @@ def dock_structure(sid: int, patch: SurfacePatch, P: np.ndarray, ranges: np.ndar
     # seen); on a round top, wherever no ray contradicts the fitted circle.
     usable = [uncontradicted(e, H, view, cfg) if e.kind == "circle" else c for e, c in zip(edges, confirmed)]
     lap("edges")
-    ctx = _context(P, ranges, xy, H, view, scales, cfg)
+    ctx = _context(P, ranges, patch.index, H, view, scales, cfg, chair)
     anchors = find_objects(P, patch, shape.hull, scales.object_min, cfg)
     anchor_s = _anchor_positions(anchors, edges, cfg)
     lap("objects")
@@ -113,6 +142,7 @@ def dock_structure(sid: int, patch: SurfacePatch, P: np.ndarray, ranges: np.ndar
         period = e.length_m if e.kind == "circle" else None
         intervals = free_intervals(s, free, period)
         spacing = seat_spacing(e, cfg)
+        seats: list[tuple[float, bool]] = []
         for c0, c1 in intervals:
             anchors_here = [v for v in (_in_interval(a, c0, c1, period, 0.5 * cfg.edge_step_m) for a in anchor_s.get(i, []))
                             if v is not None]
@@ -121,9 +151,10 @@ def dock_structure(sid: int, patch: SurfacePatch, P: np.ndarray, ranges: np.ndar
             if full:  # a round top free all round: start the seats at the point facing the camera
                 d = cam_xy - e.centre
                 start = (math.atan2(d[1], d[0]) % (2 * math.pi)) * e.radius_m
-            for pos, is_anchor in pack(c0, c1, spacing, anchors_here, full, start):
-                cands.append(_candidate(sid, e, pos % e.length_m if period else pos, is_anchor, ctx, confirmed[i],
-                                        quality, cfg, chair))
+            seats += pack(c0, c1, spacing, anchors_here, full, start)
+        for pos, is_anchor in _disjoint(seats, spacing, period):
+            cands.append(_candidate(sid, e, pos % e.length_m if period else pos, is_anchor, ctx, confirmed[i],
+                                    quality, cfg, chair))
         if e.kind == "line":
             others = [support[(i - 1) % 4], support[(i + 1) % 4]]
             partial = support[i] < _PARTIAL_SUPPORT or min(others) < _NEIGHBOUR_SUPPORT

@@ -23,7 +23,7 @@ from common.errors import InputError
 from common.robot import WheelchairConfig
 from perception.cloud_io import checked_points
 from perception.config import KINECT_PIXELS, PerceptionConfig
-from perception.docking import Scales, dock_structure
+from perception.docking import Scales, dock_structure, floor_top_m
 from perception.gravity import (GravityFrame, estimate_floor, finite_rows, frame_from_height_pitch, frame_from_pose,
                                 row_norms)
 from perception.surfaces import find_surfaces
@@ -191,10 +191,21 @@ def perceive(points: np.ndarray, T_world_camera: np.ndarray | None, config: Perc
         st, cands, _ = dock_structure(sid, patch, P, ranges, view, scales, cfg, chair, rng, clock.lap)
         structures.append(st)
         candidates.extend(cands)
+    blocked = [c for c in candidates if c.floor_clear is False]
+    if blocked and cfg.floor_blocked == "drop":
+        # The box is free, but the chair could not stand in front of it: not a docking location.
+        candidates = [c for c in candidates if c.floor_clear is not False]
+        where = "; ".join(f"({c.location.x_m:.2f}, {c.location.y_m:.2f}) heading "
+                          f"{math.degrees(c.location.yaw_rad):.0f} deg" for c in blocked)
+        refusals.append(Refusal(
+            "floor_space_blocked",
+            f"{len(blocked)} location(s) with free knee space dropped: something stands in the clear floor space "
+            f"in front of the edge, below {floor_top_m(chair, cfg):.2f} m, where the chair and its user would be: "
+            f"{where} (floor_blocked: keep in the perception config reports them with floor_clear false)"))
     if view is None:
         refusals.append(Refusal("no_ray_information",
                                 "no camera rays could be reconstructed from this cloud: every location is unobserved"))
-    if not candidates:
+    if not candidates and not blocked:
         refusals.append(Refusal(
             "no_free_location",
             f"{len(structures)} surface(s) at table height, but no seen edge has a free stretch as wide as "

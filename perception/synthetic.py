@@ -111,24 +111,63 @@ def _hit_cylinder(o, d, cy: Cylinder):
     return t
 
 
+def _normals(parts: list, P: np.ndarray, which: np.ndarray) -> np.ndarray:
+    """Unit surface normals (N, 3) at world hit points P; which[i] = index of the hit part, -1 floor."""
+    nrm = np.zeros_like(P)
+    nrm[:, 2] = 1.0
+    for k, part in enumerate(parts):
+        sel = np.flatnonzero(which == k)
+        if len(sel) == 0:
+            continue
+        q = P[sel]
+        if isinstance(part, Box):
+            c, s = math.cos(-part.yaw), math.sin(-part.yaw)
+            lx = c * (q[:, 0] - part.x) - s * (q[:, 1] - part.y)
+            ly = s * (q[:, 0] - part.x) + c * (q[:, 1] - part.y)
+            gaps = np.stack([np.abs(lx - part.lx / 2), np.abs(lx + part.lx / 2), np.abs(ly - part.ly / 2),
+                             np.abs(ly + part.ly / 2), np.abs(q[:, 2] - part.z1), np.abs(q[:, 2] - part.z0)], axis=1)
+            face = gaps.argmin(axis=1)
+            local = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], float)[face]
+            cy, sy = math.cos(part.yaw), math.sin(part.yaw)
+            nrm[sel] = np.c_[cy * local[:, 0] - sy * local[:, 1], sy * local[:, 0] + cy * local[:, 1], local[:, 2]]
+        else:
+            dx, dy = q[:, 0] - part.x, q[:, 1] - part.y
+            rad = np.maximum(np.hypot(dx, dy), 1e-12)
+            side = np.minimum(np.abs(q[:, 2] - part.z1), np.abs(q[:, 2] - part.z0)) > np.abs(rad - part.radius)
+            cap = np.where(np.abs(q[:, 2] - part.z1) < np.abs(q[:, 2] - part.z0), 1.0, -1.0)
+            nrm[sel] = np.where(side[:, None], np.c_[dx / rad, dy / rad, np.zeros(len(q))], np.c_[np.zeros((len(q), 2)), cap])
+    return nrm
+
+
 def render(parts: list, T_world_camera: np.ndarray, k: CameraIntrinsics, *, floor: bool = True,
-           max_range_m: float = 4.5, noise_coeff_per_m: float = 0.0, rng: np.random.Generator | None = None) -> np.ndarray:
-    """Organised (H, W, 3) cloud in the camera optical frame, NaN where no surface lies within range."""
+           max_range_m: float = 4.5, noise_coeff_per_m: float = 0.0, rng: np.random.Generator | None = None,
+           grazing_max_deg: float | None = None) -> np.ndarray:
+    """Organised (H, W, 3) cloud in the camera optical frame, NaN where no surface lies within range.
+    With `grazing_max_deg`, no return where the ray meets the surface further than that from its
+    normal (a depth sensor loses surfaces at grazing incidence)."""
     H, W = int(k.height_px), int(k.width_px)
     v, u = np.mgrid[0:H, 0:W].astype(float)
     rays = np.stack([(u - k.cx) / k.fx, (v - k.cy) / k.fy, np.ones_like(u)], axis=-1).reshape(-1, 3)
     R, o = T_world_camera[:3, :3], T_world_camera[:3, 3]
     d = rays @ R.T
     t = np.full(len(d), np.inf)
+    which = np.full(len(d), -1)
     if floor:
         with np.errstate(divide="ignore", invalid="ignore"):
             tf = -o[2] / d[:, 2]
         t = np.where((tf > 0) & np.isfinite(tf), tf, t)
-    for p in parts:
+    for i, p in enumerate(parts):
         tp = _hit_box(o, d, p) if isinstance(p, Box) else _hit_cylinder(o, d, p)
+        which = np.where(tp < t, i, which)
         t = np.minimum(t, tp)
     with np.errstate(invalid="ignore"):
         pts = rays * t[:, None]  # optical frame: z = t because rays have z = 1
+    if grazing_max_deg is not None:
+        hit = np.isfinite(t)
+        nrm = _normals(parts, o + d[hit] * t[hit, None], which[hit])
+        cos_inc = np.abs(np.einsum("ij,ij->i", nrm, d[hit])) / np.linalg.norm(d[hit], axis=1)
+        lost = np.flatnonzero(hit)[cos_inc < math.cos(math.radians(grazing_max_deg))]
+        pts[lost] = np.nan
     if noise_coeff_per_m > 0:
         if rng is None:
             raise ValueError("render: noise needs an rng")

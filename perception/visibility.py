@@ -34,10 +34,12 @@ class DepthView:
     frame: GravityFrame
     source: str               # "organised", "projected" or "virtual"
     max_range_m: float        # farthest return in the frame
+    zfull: np.ndarray | None = None  # (H, W) depth at full resolution (no block reduction)
 
-    def measured(self, P_frame: np.ndarray, with_inside: bool = False):
+    def measured(self, P_frame: np.ndarray, with_inside: bool = False, full: bool = False):
         """(sample depth z, measured depth at its pixel) for points in the gravity frame; NaN where unknown.
-        With `with_inside`, also whether each point projects into the image."""
+        With `with_inside`, also whether each point projects into the image. With `full`, the depth of
+        the pixel itself rather than the nearest of its block (pixel-exact evidence, not conservative)."""
         Pc = self.frame.to_camera(np.asarray(P_frame, float).reshape(-1, 3))
         z = Pc[:, 2]
         k = self.intrinsics
@@ -47,11 +49,12 @@ class DepthView:
             u = np.round(k.fx * Pc[:, 0] / z + k.cx)
             v = np.round(k.fy * Pc[:, 1] / z + k.cy)
         ok = front & (u >= 0) & (v >= 0) & (u < k.width_px) & (v < k.height_px)
-        bu = (u[ok] // self.block).astype(np.int64)
-        bv = (v[ok] // self.block).astype(np.int64)
-        inb = (bu < self.zbuf.shape[1]) & (bv < self.zbuf.shape[0])
+        img, b = (self.zfull, 1) if full and self.zfull is not None else (self.zbuf, self.block)
+        bu = (u[ok] // b).astype(np.int64)
+        bv = (v[ok] // b).astype(np.int64)
+        inb = (bu < img.shape[1]) & (bv < img.shape[0])
         vals = np.full(int(ok.sum()), np.nan)
-        vals[inb] = self.zbuf[bv[inb], bu[inb]]
+        vals[inb] = img[bv[inb], bu[inb]]
         out[ok] = vals
         return (z, out, ok) if with_inside else (z, out)
 
@@ -158,12 +161,14 @@ def build_depth_view(points_cam: np.ndarray, frame: GravityFrame, block: int, ma
             k = camera
         if k is not None:
             z = points_cam[..., 2]  # NaN where there was no return
-            return DepthView(k, _block_min(z, block), block, frame, "organised", far)
+            return DepthView(k, _block_min(z, block), block, frame, "organised", far, z)
     flat = points_cam.reshape(-1, 3)
     flat = flat[finite_rows(flat)]
     if camera is not None:
-        return DepthView(camera, _block_min(_zbuffer(flat, camera), block), block, frame, "projected", far)
+        z = _zbuffer(flat, camera)
+        return DepthView(camera, _block_min(z, block), block, frame, "projected", far, z)
     k = _virtual_intrinsics(flat)
     if k is None:
         return None
-    return DepthView(k, _block_min(_zbuffer(flat, k), block), block, frame, "virtual", far)
+    z = _zbuffer(flat, k)
+    return DepthView(k, _block_min(z, block), block, frame, "virtual", far, z)

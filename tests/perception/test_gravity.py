@@ -26,9 +26,10 @@ def test_height_pitch_frame_matches_a_rendered_pose():
 
 
 @settings(max_examples=25, deadline=None)
-@given(st.floats(0.5, 2.0), st.floats(20.0, 60.0), st.floats(-math.pi, math.pi))
+@given(st.floats(0.5, 2.0), st.floats(20.0, 58.0), st.floats(-math.pi, math.pi))
 def test_floor_estimate_recovers_height_and_pitch(h, pitch, yaw):
-    """Pitched 20-60 deg down the floor fills most of the view within the 4.5 m range."""
+    """Pitched 20-58 deg down the floor fills most of the view within the 4.5 m range (the floor is
+    accepted up to floor_max_angle_deg = 60; a RANSAC normal at exactly 60 may fall either side)."""
     pts, T, _ = frame([], cam=(0.3, -0.2, h, yaw, pitch), size=(160, 120))
     P = pts.reshape(-1, 3)
     P = P[np.isfinite(P).all(axis=1)]

@@ -11,8 +11,11 @@ from hypothesis import given, settings, strategies as st
 from common.geometry import polygons_overlap
 from perception import synthetic as S
 from perception.pipeline import perceive
+from perception.config import load_perception_config
 from perception.safe_locations import free_intervals, pack
 from tests.perception.conftest import frame
+
+CFG = load_perception_config()
 
 # A long desk seen straight on: its near edge runs along y at x = 1.6 (camera at the origin looking +x).
 DESK = dict(x=2.0, y=0.0, length=0.8, width=2.3)
@@ -81,15 +84,44 @@ def test_hidden_box_is_unobserved_never_silently_free(cfg):
 
 
 def test_floor_space_in_front_is_checked(cfg):
-    """A chair standing in front of the edge: the location stays (its box is free) but floor_clear is False."""
+    """A chair standing in front of the edge: the box there is free, but the wheelchair could not
+    stand in front of it. By default the location is dropped and a refusal says so; with
+    floor_blocked: keep it is reported with floor_clear False. Locations beside it stay clear."""
+    import dataclasses
     chair = S.Box(1.25, 0.0, 0.45, 0.45, 0.0, 0.45)
     pts, T, _ = _desk([chair], leg=0.0, cam=(-0.6, 0.0, 1.3, 0.0, 30.0))
-    res = perceive(pts, T, cfg, rng=np.random.default_rng(0))
-    near = _near_edge_candidates(res)
-    blocked = [c for c in near if abs(c.location.y_m) < 0.3]
-    clear = [c for c in near if abs(c.location.y_m) > 0.7]
+    every = perceive(pts, T, dataclasses.replace(cfg, floor_blocked="keep"), rng=np.random.default_rng(0)).candidates
+    kept = _near_edge_candidates(type("R", (), {"candidates": every}))
+    blocked = [c for c in kept if abs(c.location.y_m) < 0.3]
+    clear = [c for c in kept if abs(c.location.y_m) > 0.7]
     assert blocked and all(c.floor_clear is False for c in blocked)
     assert clear and all(c.floor_clear is True for c in clear)
+    res = perceive(pts, T, cfg, rng=np.random.default_rng(0))
+    assert cfg.floor_blocked == "drop"
+    assert [c.location for c in _near_edge_candidates(res)] == [c.location for c in clear]
+    assert all(c.floor_clear is not False for c in res.candidates)
+    (refusal,) = [r for r in res.refusals if r.code == "floor_space_blocked"]
+    n_blocked = sum(1 for c in every if c.floor_clear is False)
+    assert len(res.candidates) == len(every) - n_blocked and f"{n_blocked} location(s)" in refusal.message
+
+
+def test_something_above_knee_height_behind_the_edge_blocks_the_floor_space(cfg):
+    """A wall 5 cm behind a desk's far edge that the camera sees only above the top: nothing stands
+    there below knee height, yet the seated user's torso would hit it (the Desk scene at 45 deg).
+    The same wall higher than the chair and its user is no obstacle."""
+    import dataclasses
+    keep = dataclasses.replace(cfg, floor_blocked="keep")
+
+    def far_edge(z0, z1):
+        wall = S.Box(2.4 + 0.05 + 0.05, 0.0, 0.10, 3.0, z0, z1)
+        pts, T, _ = _desk([wall], leg=0.0, cam=(0.0, 0.0, 1.3, 0.0, 30.0))
+        res = perceive(pts, T, keep, rng=np.random.default_rng(0))
+        return [c for c in res.candidates if abs(c.location.x_m - 2.4) < 0.05 and abs(abs(c.location.yaw_rad) - math.pi) < 0.1]
+
+    low = far_edge(0.72, 1.2)
+    assert low and all(c.floor_clear is False for c in low)
+    high = far_edge(1.6, 2.0)
+    assert high and all(c.floor_clear is not False for c in high)
 
 
 def test_dock_and_staging_poses_follow_the_wheelchair_convention(cfg):
@@ -122,3 +154,50 @@ def test_free_intervals_wrap_round_a_circle():
     (a, b), = free_intervals(s, free, period=2.0)
     assert a == pytest.approx(0.8) and b == pytest.approx(0.4 + 2.0)
     assert free_intervals(s, np.ones(20, bool), period=2.0) == [(0.0, 2.0)]
+
+
+def test_a_narrow_gap_between_two_posts_holds_one_seat_in_its_middle(cfg):
+    """Two posts leave the box 2 cm to spare on each side (4 cm of centre travel, less than two of
+    Eq. (1)'s 2.5 cm strips): the 5 mm sweep finds it and puts the seat in the middle."""
+    inner = 0.5 * cfg.box_width_m + cfg.box_margin_m + 0.02
+    posts = [S.Box(1.7, sy * (inner + 0.03), 0.06, 0.06, 0.0, 0.71) for sy in (-1, 1)]
+    pts, T, _ = _desk(posts, leg=0.0, cam=(-0.6, 0.0, 1.3, 0.0, 30.0))
+    near = _near_edge_candidates(perceive(pts, T, cfg, rng=np.random.default_rng(0)))
+    middle = [c for c in near if abs(c.location.y_m) < 0.3]
+    assert len(middle) == 1 and middle[0].location.y_m == pytest.approx(0.0, abs=0.01)
+    lateral = np.array(middle[0].box_corners)[:, 1]
+    assert lateral.max() < inner and lateral.min() > -inner
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.floats(0.0, 5.0), st.floats(0.0, 4.0), st.floats(0.3, 1.0))
+def test_spread_splits_the_slack_into_equal_gaps(a, length, w):
+    """k = floor(L / w) + 1 boxes; the slack is shared equally before, between and after them (the
+    ground truth's seats)."""
+    from perception.safe_locations import spread
+    out = spread(a, a + length, w)
+    assert len(out) == math.floor(length / w + 1e-9) + 1
+    gaps = [out[0] - a] + [q - p - w for p, q in zip(out, out[1:])] + [a + length - out[-1]]
+    assert all(g >= -1e-9 for g in gaps)
+    # with one seat the whole slack is split around it; with more, between them too
+    assert max(gaps) - min(gaps) < 1e-9 or len(out) == 1 and abs(gaps[0] - gaps[-1]) < 1e-9
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.floats(0.6, 1.2), st.integers(0, 10_000))
+def test_round_sweep_counts_equal_the_box_test(radius, seed):
+    """The arc each point blocks (closed form) counts the same points as testing every box."""
+    from perception.edges import circle_edge
+    from perception.safe_locations import _circle_counts, _count_boxes, frames_at, placements
+    rng = np.random.default_rng(seed)
+    centre = rng.uniform(-2, 2, 2)
+    n = 400
+    rad = rng.uniform(radius - 0.6, radius + 0.5, n)
+    ang = rng.uniform(-math.pi, math.pi, n)
+    Q = centre + np.c_[rad * np.cos(ang), rad * np.sin(ang)]
+    e = circle_edge(centre, radius, 0.025)
+    import dataclasses
+    c = dataclasses.replace(CFG, sweep_step_m=0.02)
+    s = placements(e, c)
+    p, t, nn = frames_at(e, s)
+    np.testing.assert_array_equal(_circle_counts(Q, e, s, c), _count_boxes(Q, p, t, nn, c))
