@@ -194,3 +194,17 @@ def to_dict(obj) -> Any:
     if isinstance(obj, (list, tuple)):
         return [to_dict(v) for v in obj]
     return obj
+
+
+def named_yaml(name_or_path: str | Path, folder: Path, what: str) -> Path:
+    """A shipped file by name (`folder/NAME.yaml`) or a path to a YAML file; a clear error listing
+    the shipped names when neither exists."""
+    s = str(name_or_path)
+    p = Path(s)
+    if s.endswith((".yaml", ".yml")) or p.exists() or "/" in s:
+        return p
+    q = Path(folder) / f"{s}.yaml"
+    if not q.exists():
+        known = ", ".join(sorted(x.stem for x in Path(folder).glob("*.yaml")))
+        raise ConfigError(s, "", f"no such {what}; give a path to a YAML file or one of: {known}")
+    return q

@@ -19,7 +19,7 @@ from typing import Literal
 
 import numpy as np
 
-from common.config import CONFIG_DIR, FieldProblem, from_dict, param, read_yaml
+from common.config import CONFIG_DIR, FieldProblem, from_dict, named_yaml, param, read_yaml
 from common.errors import ConfigError
 from common.geometry import Pose2D, transform_points_2d
 from sim.solids import Solid, box_solid, cylinder_solid, solids_intersect
@@ -357,15 +357,7 @@ def _field_of(scene: Scene, item_id: str) -> str:
 
 def scene_path(name_or_path: str | Path) -> Path:
     """A scene name (`table_4_chairs`) or a path to a YAML file."""
-    s = str(name_or_path)
-    p = Path(s)
-    if s.endswith((".yaml", ".yml")) or p.exists() or "/" in s:
-        return p
-    q = SCENES_DIR / f"{s}.yaml"
-    if not q.exists():
-        known = ", ".join(sorted(x.stem for x in SCENES_DIR.glob("*.yaml")))
-        raise ConfigError(s, "", f"no such scene; give a path to a YAML file or one of: {known}")
-    return q
+    return named_yaml(name_or_path, SCENES_DIR, "scene")
 
 
 def _unbool_on_keys(data):
