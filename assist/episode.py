@@ -25,6 +25,7 @@ from assist.drive import Driver, FollowResult, Track
 from assist.episode_config import EpisodeConfig
 from assist.episode_metrics import EpisodeResult, SeenLocation, episode_metrics
 from assist.sensing import Candidate, map_points, nearest, oracle_candidates, perceive_in_odometry, odom_to_world
+from assist.perturb import perturb_candidates
 from assist.stack import Stack
 from common.geometry import Pose2D
 from planning.errors import NoPathFound, PlanningError
@@ -115,7 +116,7 @@ class Episode:
                 obst = [ObstaclePolygon(np.array([w2o.compose(Pose2D(x, y, 0)).as_tuple()[:2] for x, y in sd.footprint()]),
                                         sd.z_min, sd.z_max, f"{sd.owner} {sd.part}") for sd in solids]
                 self._set_grid(self.s.grid.with_polygons(obst))
-            return oracle_candidates(self.truth, odom, true)
+            return self._with_error(oracle_candidates(self.truth, odom, true))
         t0 = time.perf_counter()
         frame = w.render(self.rng) if full else w.render(self.rng, width_px=cfg.monitor_width_px,
                                                          height_px=cfg.monitor_height_px)
@@ -123,7 +124,11 @@ class Episode:
         self.s.perception_ms.append((time.perf_counter() - t0) * 1e3)
         self._set_grid(self.s.grid.with_points(map_points(pts, camera_pose_world(odom, w.camera_config),
                                                           w.camera_config, cfg)))
-        return cands
+        return self._with_error(cands)
+
+    def _with_error(self, cands) -> tuple:
+        """Injected perception error (config `location_error`), for studies of its effect; none by default."""
+        return perturb_candidates(cands, self.cfg.location_error, self.k.chair, self.rng)
 
     def _set_grid(self, grid: OccupancyGrid) -> None:
         self.s.grid = grid

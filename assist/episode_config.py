@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
+from assist.perturb import LocationError
 from common.config import FieldProblem, param
 
 
@@ -34,6 +35,8 @@ class EpisodeConfig:
     docked_position_tol_m: float = param(0.03, gt=0.0, doc="final pose error (odometry) that counts as arrived")
     docked_heading_tol_deg: float = param(2.0, gt=0.0)
     record_hz: float = param(10.0, gt=0.0, le=240.0, doc="rate of the recorded track")
+    location_error: LocationError = param(default_factory=LocationError,
+                                          doc="injected error on every perceived location (studies); zero by default")
     sim_time_step_s: float = param(1.0 / 240.0, gt=0.0, le=0.02)
 
     def check(self):

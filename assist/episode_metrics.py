@@ -52,6 +52,7 @@ class EpisodeResult:
     planning_ms_median: float | None = None
     candidates_world: tuple = ()    # SeenLocation: what the first perception offered, world frame
     track: object = field(default=None, repr=False, compare=False)
+    outside_free_m: float | None = None   # how far the chosen location lay outside its true free interval
 
     def to_dict(self) -> dict:
         d = {k: getattr(self, k) for k in self.__dataclass_fields__ if k != "track"}
@@ -98,4 +99,5 @@ def episode_metrics(ep, outcome: str, reason: str, wall_s: float) -> EpisodeResu
         s.chosen.key if s.chosen else None, s.chosen_world, ref.seat_id if ref else None,
         getattr(ep, "intended", None), lat, lon, head, clearance, tuple(track.contacts), length, rev,
         _gear_changes(track), w.sim_time_s, wall_s, s.replans, s.tries, tuple(s.log),
-        med(s.perception_ms), med(s.planning_ms), tuple(getattr(s, "candidates_world", ())), track)
+        med(s.perception_ms), med(s.planning_ms), tuple(getattr(s, "candidates_world", ())), track,
+        outside_free_m=ref.outside_m if ref else None)
