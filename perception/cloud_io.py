@@ -139,9 +139,13 @@ def checked_points(points, source: str = "points", min_valid: int = 3) -> tuple[
     if arr.dtype.kind != "f":  # float32 sensor data stays float32: converting a full frame costs milliseconds
         arr = arr.astype(np.float64)
     flat = arr.reshape(-1, 3)
-    total = flat[:, 0] + flat[:, 1]
-    total += flat[:, 2]
+    with np.errstate(over="ignore", invalid="ignore"):
+        total = flat[:, 0] + flat[:, 1]   # one pass over a full frame; a non-finite sum flags the row
+        total += flat[:, 2]
     finite = np.isfinite(total)
+    if not finite.all():   # huge but finite values overflow the sum: decide those rows exactly
+        rows = np.flatnonzero(~finite)
+        finite[rows] = np.isfinite(flat[rows]).all(axis=1)
     n_valid = int(np.count_nonzero(finite))
     if n_valid < len(flat):
         n_inf = int(np.isinf(flat[~finite]).any(axis=1).sum())
