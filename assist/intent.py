@@ -55,7 +55,8 @@ class IntentModel:
     def cost(self, pose: Pose2D, target: Target) -> float:
         if self.cost_to_go is None:
             c = self.config
-            return approach_cost(pose, target, c.heading_weight_m, c.lookahead_m, c.corridor_m, c.clearance_m, c.side_factor)
+            return approach_cost(pose, target, c.heading_weight_m, c.lookahead_m, c.corridor_m, c.clearance_m, c.side_factor,
+                                 c.smooth_m)
         v = self.cost_to_go(pose, target)
         try:
             v = float(v)

@@ -26,6 +26,7 @@ class IntentConfig:
     lookahead_m: float = param(0.5, gt=0.0, le=5.0, doc="default cost: pure-pursuit carrot distance")
     corridor_m: float = param(0.3, gt=0.0, le=5.0, doc="default cost: offsets from the approach line up to this cost plain distance")
     side_factor: float = param(3.0, ge=1.0, le=20.0, doc="default cost: weight of offsets off the approach line beyond the corridor")
+    smooth_m: float = param(0.1, ge=0.0, le=1.0, doc="default cost: offsets from the approach line are rounded off over this")
     clearance_m: float = param(0.35, ge=0.0, le=2.0, doc="default cost: how far routes keep from the ends of a table edge")
     edge_half_extent_m: float = param(0.381, gt=0.0, le=5.0, doc="known table edge to each side of a location (half the box)")
     max_evidence_nats_per_s: float = param(4.0, gt=0.0, doc="cap on any goal's log-likelihood rate (tempering)")
@@ -60,10 +61,11 @@ class SharedControlConfig:
     confidence_high: float = param(0.9, gt=0.0, le=1.0, doc="alpha reaches alpha_max at this confidence")
     confirm_forward: float = param(0.5, gt=0.0, le=1.0, doc="forward deflection that confirms (confirm mode)")
     confirm_hold_s: float = param(1.0, ge=0.0, doc="how long the confirming push must be held")
-    cancel_cosine: float = param(-0.2, ge=-1.0, le=1.0, doc="user and robot commands this opposed cancel...")
+    cancel_cosine: float = param(-0.5, ge=-1.0, le=1.0, doc="user and robot commands this opposed cancel...")
     cancel_deflection: float = param(0.5, gt=0.0, le=1.5, doc="...when the user's command is at least this strong")
-    resume_cosine: float = param(0.8, ge=-1.0, le=1.0, doc="blend mode: agreement that resumes after a cancel...")
-    resume_hold_s: float = param(1.0, ge=0.0, doc="...when held this long")
+    forward_is_consent: bool = True
+    resume_cosine: float = param(0.5, ge=-1.0, le=1.0, doc="blend mode: agreement that resumes after a cancel...")
+    resume_hold_s: float = param(0.5, ge=0.0, doc="...when held this long")
 
     def check(self):
         if self.confidence_high <= self.confidence_low:

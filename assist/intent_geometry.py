@@ -110,19 +110,27 @@ def _unit(v: np.ndarray, fallback: np.ndarray) -> np.ndarray:
     return v / n if n > 1e-9 else fallback
 
 
+def _huber(d: float, delta: float) -> float:
+    """|d| with its corner rounded off over `delta`: quadratic below, linear (slope 1) above."""
+    d = abs(d)
+    return d - delta / 2 if d > delta else d * d / (2 * delta) if delta > 0 else d
+
+
 def _along(q: np.ndarray, s: np.ndarray, u: np.ndarray, length: float, corridor_m: float, side_factor: float,
-           lookahead_m: float) -> tuple[float, float]:
+           lookahead_m: float, smooth_m: float) -> tuple[float, float]:
     """Distance to go from point `q` along the approach segment, and q's coordinate along it. The
-    free corridor narrows to nothing over the last `lookahead_m`: the end of a dock is straight."""
+    free corridor narrows to nothing over the last `lookahead_m`: the end of a dock is straight.
+    The offset from the line is rounded off over `smooth_m` so that a chair wobbling about the line
+    is not, on average, moving away from it."""
     a = float((q - s) @ u)
     a_on = min(max(a, 0.0), length)
-    d_seg = float(np.hypot(*(q - (s + a_on * u))))
-    corridor = corridor_m * min(1.0, max(0.0, (length - a) / lookahead_m))
-    return d_seg + (side_factor - 1.0) * max(0.0, d_seg - corridor) + (length - a_on), a
+    off = _huber(float(np.hypot(*(q - (s + a_on * u)))), smooth_m)
+    corridor = _huber(corridor_m * min(1.0, max(0.0, (length - a) / lookahead_m)), smooth_m)
+    return off + (side_factor - 1.0) * max(0.0, off - corridor) + (length - a_on), a
 
 
 def approach_guide(pose: Pose2D, target: Target, lookahead_m: float, corridor_m: float, clearance_m: float,
-                   heading_weight_m: float = 0.0, side_factor: float = 3.0) -> tuple[float, float]:
+                   heading_weight_m: float = 0.0, side_factor: float = 3.0, smooth_m: float = 0.1) -> tuple[float, float]:
     """(distance to go, heading error) for reaching `target` along its final approach: the cheapest
     route, by distance plus `heading_weight_m * (1 - cos(heading error))`.
 
@@ -140,7 +148,7 @@ def approach_guide(pose: Pose2D, target: Target, lookahead_m: float, corridor_m:
     u = _unit(e - s, target.staging_pose.heading)
     left = np.array([-u[1], u[0]])
     routes = []
-    along, a = _along(p, s, u, length, corridor_m, side_factor, lookahead_m)
+    along, a = _along(p, s, u, length, corridor_m, side_factor, lookahead_m, smooth_m)
     if a <= length:
         carrot = s + min(max(a + lookahead_m, 0.0), length) * u
         routes.append((along, _bearing_error(pose, carrot, u, lookahead_m)))
@@ -148,7 +156,7 @@ def approach_guide(pose: Pose2D, target: Target, lookahead_m: float, corridor_m:
     if not _segments_cross(p, s, *ends):
         routes.append((float(np.hypot(*(p - s))) + length, _bearing_error(pose, s, u, lookahead_m)))
     for q in ends:
-        q_along, q_a = _along(q, s, u, length, corridor_m, side_factor, lookahead_m)
+        q_along, q_a = _along(q, s, u, length, corridor_m, side_factor, lookahead_m, smooth_m)
         q_via = float(np.hypot(*(q - s))) + length
         onward = _unit((s + min(max(q_a + lookahead_m, 0.0), length) * u) - q if q_along <= q_via else s - q, u)
         routes.append((float(np.hypot(*(p - q))) + min(q_along, q_via), _bearing_error(pose, q, onward, lookahead_m)))
@@ -156,13 +164,15 @@ def approach_guide(pose: Pose2D, target: Target, lookahead_m: float, corridor_m:
 
 
 def approach_cost(pose: Pose2D, target: Target, heading_weight_m: float = 0.7, lookahead_m: float = 0.5,
-                  corridor_m: float = 0.3, clearance_m: float = 0.35, side_factor: float = 3.0) -> float:
+                  corridor_m: float = 0.3, clearance_m: float = 0.35, side_factor: float = 3.0,
+                  smooth_m: float = 0.1) -> float:
     """The default cheap cost-to-go: distance to go along the approach plus a turning term,
     `heading_weight_m * (1 - cos(heading error))`, so that turning toward a location is evidence
     for it. The turning term is smooth at zero error: a user already lined up with their target
     who jitters left and right is not, on average, moving away from it (with |error| every
     jitter would count against the target the user is aiming at)."""
-    dist, err = approach_guide(pose, target, lookahead_m, corridor_m, clearance_m, heading_weight_m, side_factor)
+    dist, err = approach_guide(pose, target, lookahead_m, corridor_m, clearance_m, heading_weight_m, side_factor,
+                               smooth_m)
     return dist + heading_weight_m * (1.0 - math.cos(err))
 
 

@@ -15,6 +15,9 @@ The user keeps control:
 - in `confirm` mode nothing is blended until the user confirms the committed location with a
   forward push of at least `confirm_forward` held for `confirm_hold_s` (a latched forward on a
   switch interface does the same);
+- a forward push is consent: while the robot's plan reverses (a Reeds-Shepp manoeuvre), a
+  forward push counts as driving that reverse (`forward_is_consent`), so holding the stick
+  forward through a three-point turn neither cancels the assistance nor stalls the blend;
 - `off` mode passes the user's command through (the unassisted baseline).
 
 Call `blend(u_user, u_robot, belief, state)` once per control step; it returns the command and
@@ -97,9 +100,13 @@ def blend(u_user: JoystickSample, u_robot: VelocityCommand | None, belief: Belie
     if u_robot is None:
         return v_user, rep(state, alpha=0.0, reason="no robot command")
 
+    if cfg.forward_is_consent and u_robot.v_mps < 0.0 < v_user.v_mps:
+        # A forward push means "go on": while the plan reverses (a manoeuvre the user did not
+        # choose), the push drives the reverse instead of fighting it.
+        v_user = VelocityCommand(-v_user.v_mps * jc.max_reverse_mps / jc.max_forward_mps, v_user.omega_radps)
     cosine, strength = agreement(v_user, u_robot, jc)
     if state.phase == "assisting" and strength >= cfg.cancel_deflection and cosine < cfg.cancel_cosine:
-        return v_user, rep(state, phase="cancelled", alpha=0.0, hold_since_s=None,
+        return to_velocity(u_user, jc), rep(state, phase="cancelled", alpha=0.0, hold_since_s=None,
                            reason=f"user input against the assistance (cosine {cosine:.2f}): cancelled")
     if state.phase in ("waiting", "cancelled"):
         if cfg.mode == "confirm":
@@ -109,7 +116,7 @@ def blend(u_user: JoystickSample, u_robot: VelocityCommand | None, belief: Belie
             since = _held(state.hold_since_s, t, cosine >= cfg.resume_cosine)
             done = since is not None and t - since >= cfg.resume_hold_s - 1e-9
         if not done:
-            return v_user, rep(state, alpha=0.0, hold_since_s=since,
+            return to_velocity(u_user, jc), rep(state, alpha=0.0, hold_since_s=since,
                                reason="waiting for confirmation" if state.phase == "waiting" else "cancelled by the user")
         state = rep(state, phase="assisting", hold_since_s=None)
 

@@ -1,10 +1,16 @@
 # Intent inference and shared control (assist/intent.py, assist/shared_control.py; field
 # meanings in assist/intent_config.py and docs/users.md).
 #
-# Where a number below is a modelling choice, it says so. "Measured" means a sweep over 200
+# Where a number below is a modelling choice, it says so. "Measured" means a sweep over 150
 # random synthetic layouts (1-3 rectangular tables with 1-3 docking sides each, 2-10 docking
 # locations, the chair starting 2.5-5 m away on the approach side of its target) driven by the
-# `steer` scripted user on a unicycle chair at 50 Hz; the numbers are in the comments.
+# `steer` scripted user (noise 0.1) on a unicycle chair at 50 Hz. With the values below: the
+# intended location was the top of the belief when the user arrived in 96 % of episodes (96 %
+# with noise 0.25 and a 0.15 tremor, 89 % with input only 60 % of the time); 6 % of episodes
+# committed to another location at some point before arrival; 23 % had not committed to the
+# intended one by then (mostly a neighbour on the same table is equally likely until the last
+# turn). A change of mind toward a location at least 60 deg away took a median 2.3 s to reach
+# the top of the belief.
 
 joystick:
   # Modelling choice: a tenth of the throw, the order of the neutral play of proportional
@@ -32,56 +38,63 @@ switch:
 
 belief:
   # Boltzmann rationality (Dragan & Srinivasa 2013; Javdani et al. 2015): nats of evidence per
-  # metre of cost-to-go a command gains. Measured trade-off: 2.0 committed to a wrong location
-  # before arrival less often but left more episodes uncommitted; 4.5 committed sooner and wrong
-  # about twice as often; 3.0 sits between.
+  # metre of cost-to-go a command gains. Measured trade-off: 2.0 committed wrongly in 1 % of
+  # episodes but left 37 % uncommitted; 4.5 left 13 % uncommitted but committed wrongly in 16 %;
+  # 3.0 sits between (6 %, 23 %).
   beta_per_m: 3.0
-  # Low-pass (time constant) on the stick before it is read as evidence. Measured: without it, a
-  # user with noise 0.25 and a 0.15 tremor had the right location on top at arrival in 49 % of
-  # episodes; with 0.5 s, 86 % (as a noise-free user). Intent changes more slowly than this.
+  # Low-pass (time constant) on the stick before it is read as evidence. Measured with noise
+  # 0.25 and a 0.15 tremor: without it the intended location was on top at arrival in 69 % of
+  # episodes, with 0.5 s in 96 %. Intent changes more slowly than a hand's jitter.
   smoothing_s: 0.5
   # Look-ahead over which a command's effect on the cost is measured (the likelihood is then a
   # rate, independent of the sampling rate). Modelling choice: about one reaction time.
   horizon_s: 0.5
-  # Default cost-to-go: distance to go + heading_weight_m * (1 - cos heading error).
-  # (1 - cos) is smooth at zero, so jitter around the right heading is not evidence against the
-  # location being aimed at. Measured: 0.5 gave the best location at arrival (86 %) but
-  # followed a change of mind slowly (median 2.4 s to the new top); 1.0 followed it in 1.5-2 s
-  # but fell to 74 % at arrival; 0.7 is between.
+  # Default cost-to-go (assist/intent_geometry.py): distance to go along the cheapest route +
+  # heading_weight_m * (1 - cos heading error); (1 - cos) is smooth at zero, so jitter about the
+  # right heading is not evidence against the location aimed at. Measured: 0.5 committed wrongly
+  # in 3 % of episodes but a 125 deg change of mind took 2.3 s to reach the top; 1.0 took 1.5 s but
+  # committed wrongly in 18 %; 0.7 takes 1.8 s (tests/assist/test_intent.py) at 6 %.
   heading_weight_m: 0.7
   # Pure-pursuit carrot (modelling choice), and the offset from the approach line that counts
-  # as plain distance (the chair's half width, 0.32 m); beyond it each metre of offset counts
-  # side_factor times, since joining the line from the side takes a turn, a drive and a turn.
-  # Measured: with a hard corridor instead (off the line meant back to the staging pose) the
-  # right location was on top at arrival in 79 % of episodes; with this, 99 %.
+  # as plain distance (the chair's half width, 0.32 m); beyond it, and for any offset over the
+  # last lookahead_m, each metre counts side_factor times, since joining the line from the side
+  # takes a turn, a drive and a turn (modelling choice). Measured: with a hard corridor instead
+  # (off the line meant back to the staging pose) the intended location was on top at arrival in
+  # 79 % of episodes.
   lookahead_m: 0.5
   corridor_m: 0.3
   side_factor: 3.0
+  # Offsets from the line are rounded off (quadratic) below the design's 0.10 m pose tolerance,
+  # so a chair wobbling about its approach line is not moving away from it on average
+  # (measured: 93 % on top at arrival without, 96 % with).
+  smooth_m: 0.10
   # Routes around a table edge keep this clear of its ends: the chair's half width plus 3 cm.
   clearance_m: 0.35
   # Half the paper's box width (30 in): the least a table edge extends to each side of a
   # docking location, since the box was slid under it there.
   edge_half_extent_m: 0.381
   # Guards against runaway confidence. Tempering: no location gains or loses more than this
-  # many nats per second (a straight run at full speed gives at most 0.8 m/s * 3 = 2.4).
+  # many nats per second (a straight run at full speed gives 0.8 m/s * 3 = 2.4).
   max_evidence_nats_per_s: 4.0
-  # Floor: no location (and no structure) falls more than e^4 = 55 times below the best, so
-  # a change of mind never has more than 4 nats per level to overcome.
+  # Floor: no location (and no structure) falls more than e^4 = 55 times below the best, so a
+  # change of mind never has more than 4 nats per level to overcome (modelling choice).
   max_log_odds: 4.0
   # Forgetting (modelling choices): with the stick released the belief relaxes to its prior
-  # with a 4 s time constant (back to uniform within about 15 s: a pause is not forgotten
-  # at once, a walk-away is); while driving, old evidence fades with 6 s.
+  # with a 4 s time constant (back to uniform within about 15 s: a pause is not forgotten at
+  # once, a walk-away is); while driving, old evidence fades with 6 s.
   tau_idle_s: 4.0
   tau_input_s: 6.0
   # Uniform over locations (each perceived place equally likely), or over structures.
   prior: locations
   # Commitment: the top location needs probability 0.5 and a 0.25 lead over the second, both
-  # held for 1 s; switching needs a 0.35 lead held for 0.3 s (hysteresis). Released after the
+  # held for 1 s; switching needs a 0.45 lead held for 0.5 s (hysteresis). Released after the
   # belief has been within 0.05 of the prior everywhere for 2 s. The thresholds are modelling
-  # choices, checked in tests/assist/test_intent.py (no flip-flop under alternating input, a
-  # change of mind followed). The commit dwell is measured: without it 31 % of episodes
-  # committed, for about 2 s, to a wrong location before arrival (mostly the neighbouring
-  # side round a table corner, before the final turn shows which side); with 1 s, 10 %.
+  # choices; tests/assist/test_intent.py checks that input swinging the lead between +-0.3
+  # commits once and never flips (a 0.35 switch margin held 0.3 s flipped 12 times in 40 s), and
+  # that the 125 deg change of mind is committed 1.0 s after it tops the belief. The commit dwell
+  # is measured: without it 19 % of episodes committed, for about 2 s, to a wrong location before
+  # arrival (mostly the neighbouring side round a table corner, before the last turn shows which
+  # side); with 1 s, 6 %.
   commit_prob: 0.5
   commit_margin: 0.25
   commit_dwell_s: 1.0
@@ -100,7 +113,8 @@ shared_control:
   # `confirm` waits for a held forward push before blending; `off` is the unassisted baseline.
   mode: blend
   # The robot never takes more than 70 %: the user's command always moves the chair
-  # (modelling choice, the "aggressive but not autonomous" end of Dragan & Srinivasa's range).
+  # (modelling choice: on the aggressive side of Dragan & Srinivasa's timid-to-aggressive
+  # arbitration, without handing over entirely).
   alpha_max: 0.7
   # Confidence (posterior of the committed location) at which assistance starts and peaks:
   # none at or below 0.6, full at 0.9 (modelling choice; uniform beliefs give 0).
@@ -109,11 +123,16 @@ shared_control:
   # Confirmation: a forward push of at least half deflection held for 1 s.
   confirm_forward: 0.5
   confirm_hold_s: 1.0
-  # Cancel at once when the user pushes at least half-way in a direction more than ~100 deg
-  # from the robot's command (cosine below -0.2) in the normalised command space.
-  cancel_cosine: -0.2
+  # Cancel at once when the user pushes at least half-way in a direction more than 120 deg from
+  # the robot's command (cosine below -0.5) in the normalised command space; blending resumes
+  # once the user's command is back within 60 deg of the robot's (cosine 0.5) for 0.5 s, or when
+  # the belief commits to another location. Measured with assist/shared_episode.py (steer user,
+  # seed 1, 8 episodes on 6 scenes): a forward push with no consent rule cancelled on the plan's
+  # first reverse segment; with it, a -0.2 cancel (100 deg) still cancelled on a re-plan's
+  # sudden turn and 4 docked; with -0.5 and resuming at 0.5, 5 docked (the other three end in
+  # a collision or a timeout under either setting).
+  forward_is_consent: true
+  cancel_cosine: -0.5
   cancel_deflection: 0.5
-  # After a cancel, blending resumes once the user has agreed with the robot (cosine 0.8,
-  # within ~37 deg) for 1 s, or when the belief commits to another location.
-  resume_cosine: 0.8
-  resume_hold_s: 1.0
+  resume_cosine: 0.5
+  resume_hold_s: 0.5

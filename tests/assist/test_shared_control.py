@@ -185,3 +185,19 @@ def test_bad_arguments_and_config():
         from_dict(SharedControlConfig, {"confidence_low": 0.9, "confidence_high": 0.8})
     with pytest.raises(ConfigError, match="mode"):
         from_dict(SharedControlConfig, {"mode": "autopilot"})
+
+
+def test_a_forward_push_drives_the_plans_reverse_manoeuvre():
+    b = confident_belief()
+    backing = VelocityCommand(-0.3, 0.2)                 # a Reeds-Shepp cusp: the plan backs up
+    push = hold(0.6, 0.0, 0.5)
+    out = run(push, b, backing, BlendState())
+    assert all(s.phase == "assisting" for _, s in out)
+    assert all(u.v_mps < 0 for u, _ in out)              # the chair reverses, as planned
+    # Without the rule the same push reads as input against the assistance.
+    strict = SharedControlConfig(forward_is_consent=False)
+    _, state = blend(push[0], backing, b, BlendState(strict))
+    assert state.phase == "cancelled"
+    # Pulling back hard while the plan drives forward still cancels.
+    _, state = blend(JoystickSample(0.0, -0.9, 0.0), TOWARD_A, b, BlendState())
+    assert state.phase == "cancelled"
