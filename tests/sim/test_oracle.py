@@ -243,8 +243,12 @@ def test_round_arcs_never_touch_a_leg(count, offset, start, radius):
     for f in b.free:
         for th in np.linspace(f.start_rad, f.end_rad, 5):
             assert placement_blockers(solids, b.location_at(float(th)), CFG) == ()
+    # Just inside both ends of every blocked arc the box is blocked (the ends are bisected to the
+    # tolerance); inside, a free gap narrower than the sweep step may go unseen (documented).
+    tol = 2 * CFG.refine_tol_m / b.radius_m
     for x in b.blocked:
-        assert placement_blockers(solids, b.location_at((x.start_rad + x.end_rad) / 2), CFG) != ()
+        for th in (x.start_rad + tol, x.end_rad - tol):
+            assert placement_blockers(solids, b.location_at(th), CFG) != ()
     covered = sum(f.end_rad - f.start_rad for f in b.free) + sum(x.end_rad - x.start_rad for x in b.blocked)
     assert covered == pytest.approx(2 * math.pi, abs=1e-9)
 
