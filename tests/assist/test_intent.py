@@ -17,22 +17,13 @@ from assist.users import SteeringUser, SteeringUserSpec, TargetChange, TargetSpe
 from common.config import from_dict
 from common.errors import ConfigError, InputError
 from common.geometry import Pose2D
+from intent_fixtures import Cand, cand
 
 JC = JoystickConfig()
 DT = 1.0 / JC.rate_hz
 ORIGIN = Pose2D(0.0, 0.0, 0.0)
 
 
-@dataclass(frozen=True)
-class Cand:
-    location: Pose2D
-    staging_pose: Pose2D
-    structure_id: str
-
-
-def cand(x, y, yaw, sid):
-    loc = Pose2D(x, y, yaw)
-    return Cand(loc, loc.advanced(-0.97), sid)
 
 
 # A desk ahead (facing -x) with two places, a table to the left (facing -y) with one.

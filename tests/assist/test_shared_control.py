@@ -1,7 +1,6 @@
 """Shared control: blending by confidence, confirmation, cancellation, and the user's last word."""
 
 import dataclasses
-from dataclasses import dataclass
 
 import numpy as np
 import pytest
@@ -15,22 +14,13 @@ from assist.shared_control import BlendState, alpha_of, blend
 from common.config import from_dict
 from common.errors import ConfigError, InputError
 from common.geometry import Pose2D
+from intent_fixtures import Cand, cand
 
 JC = JoystickConfig()
 DT = 1.0 / JC.rate_hz
 ORIGIN = Pose2D(0.0, 0.0, 0.0)
 
 
-@dataclass(frozen=True)
-class Cand:
-    location: Pose2D
-    staging_pose: Pose2D
-    structure_id: str
-
-
-def cand(x, y, yaw, sid):
-    loc = Pose2D(x, y, yaw)
-    return Cand(loc, loc.advanced(-0.97), sid)
 
 
 CANDS = [cand(3.0, 1.5, 0.0, "a"), cand(3.0, -1.5, 0.0, "b")]

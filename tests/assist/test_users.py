@@ -1,7 +1,6 @@
 """Scripted users: YAML loading and validation, and each kind's behaviour."""
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 import pytest
@@ -14,21 +13,12 @@ from assist.users import (NoInputUserSpec, SegmentsUser, SegmentsUserSpec, Steer
                           user_from_dict)
 from common.errors import ConfigError, InputError
 from common.geometry import Pose2D
+from intent_fixtures import Cand, cand
 
 JC = JoystickConfig()
 DT = 1.0 / JC.rate_hz
 
 
-@dataclass(frozen=True)
-class Cand:
-    location: Pose2D
-    staging_pose: Pose2D
-    structure_id: str
-
-
-def cand(x, y, yaw, sid):
-    loc = Pose2D(x, y, yaw)
-    return Cand(loc, loc.advanced(-0.97), sid)
 
 
 # A desk facing -x at x = 3 with two places on its front edge, and a table to the left facing -y.

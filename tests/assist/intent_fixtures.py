@@ -1,0 +1,18 @@
+"""Docking candidates with known geometry, shared by the intent, users and shared-control tests."""
+
+from dataclasses import dataclass
+
+from common.geometry import Pose2D
+
+
+@dataclass(frozen=True)
+class Cand:
+    location: Pose2D
+    staging_pose: Pose2D
+    structure_id: str
+
+
+def cand(x, y, yaw, sid):
+    """A location at (x, y) heading `yaw`, its staging pose 0.97 m back on the approach line."""
+    loc = Pose2D(x, y, yaw)
+    return Cand(loc, loc.advanced(-0.97), sid)
