@@ -15,6 +15,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, Polygon
 
 from assist.scene_diagnosis import detection_box
+from common.geometry import oriented_box_corners
 from sim.camera import TINY_PIXEL_OFFSET_U, TINY_PIXEL_OFFSET_V
 from sim.draw_scene import (draw_depth, draw_frustum, draw_furniture, draw_truth, draw_wheelchair, legend_handles,
                             project_box_edges, scene_limits, seat_box_corners, wheelchair_outline)
@@ -22,6 +23,7 @@ from sim.draw_scene import (draw_depth, draw_frustum, draw_furniture, draw_truth
 VERDICT_COLOURS = {"tp": "#00a651", "fp": "#e41a1c", "duplicate": "#984ea3", "unobserved": "#ff7f00"}
 MISSED_COLOUR = "#000000"
 PERCEIVED_COLOUR = "#1f4e9c"
+FLOOR_BLOCKED_COLOUR = "#7f7f7f"
 _MAX_POINTS = 40000
 _PIXEL_OFFSET = (TINY_PIXEL_OFFSET_U, TINY_PIXEL_OFFSET_V)
 
@@ -56,13 +58,24 @@ def draw_perceived(ax, result) -> None:
             ax.plot(c[:, 0], c[:, 1], "s", color=PERCEIVED_COLOUR, ms=4, zorder=7)
 
 
+def floor_space(location, truth) -> np.ndarray:
+    """(4,2) footprint of the ADA clear floor space in front of a location (the oracle's size)."""
+    cfg = truth.config
+    out = location.advanced(-cfg.clear_floor_depth_m / 2)
+    return oriented_box_corners(out.xy, location.yaw_rad, cfg.clear_floor_depth_m, cfg.clear_floor_width_m)
+
+
 def draw_detections(ax, judged, truth) -> None:
     cands = judged.result.candidates
     for lab in judged.score.labels:
         c = cands[lab.index]
         colour = VERDICT_COLOURS[lab.verdict]
+        blocked = c.floor_clear is False   # reported, but the chair cannot stand in front of it
         ax.add_patch(Polygon(detection_box(c.location, truth), closed=True, facecolor="none", edgecolor=colour,
-                             lw=1.6, zorder=10))
+                             lw=1.6, ls="--" if blocked else "-", zorder=10))
+        if blocked:
+            ax.add_patch(Polygon(floor_space(c.location, truth), closed=True, facecolor=FLOOR_BLOCKED_COLOUR,
+                                 alpha=0.15, edgecolor=FLOOR_BLOCKED_COLOUR, lw=0.8, hatch="//", zorder=9))
         h = c.location.heading
         ax.annotate("", xy=c.location.xy + 0.25 * h, xytext=c.location.xy - 0.15 * h,
                     arrowprops=dict(arrowstyle="-|>", color=colour, lw=1.4), zorder=11)
@@ -122,6 +135,8 @@ def scored_figure(view, judged, frame, chair, title: str):
     fig.colorbar(im, ax=axd, shrink=0.85, pad=0.02).set_label("depth along the optical axis (m)")
     handles = legend_handles(scene) + [Line2D([], [], color=PERCEIVED_COLOUR, lw=2.0, label="perceived edge (dashed: unconfirmed)")]
     handles += [Patch(facecolor="none", edgecolor=c, lw=1.6, label=f"detection: {v}") for v, c in VERDICT_COLOURS.items()]
+    handles.append(Patch(facecolor=FLOOR_BLOCKED_COLOUR, alpha=0.3, edgecolor=FLOOR_BLOCKED_COLOUR, hatch="//",
+                         label="floor space blocked (dashed box)"))
     handles.append(Line2D([], [], color=MISSED_COLOUR, marker="x", lw=0, ms=8, mew=2, label="missed seat"))
     fig.legend(handles=handles, loc="outside lower center", ncol=min(8, len(handles)), fontsize=7, frameon=False)
     return fig

@@ -159,7 +159,9 @@ class Episode:
 
     # ------------------------------------------------------------------ states
     def _choose(self, cands) -> list[Candidate]:
-        usable = [c for c in cands if c.status == "free" or self.cfg.allow_unobserved]
+        # A location whose clear floor space is blocked (a chair pulled out in front) is reported, not
+        # driven to: the chair would have nowhere to stand.
+        usable = [c for c in cands if (c.status == "free" or self.cfg.allow_unobserved) and c.floor_clear is not False]
         if self.target is not None:
             hit = nearest(usable, self.target, self.cfg.match_distance_m, math.radians(self.cfg.match_heading_deg))
             if hit is None:

@@ -1,4 +1,5 @@
-"""Score perceived docking locations against the ground-truth oracle (docs/architecture.md, "Scoring").
+"""Score perceived docking locations against the ground-truth oracle (docs/architecture.md, "Perception:
+what is reported, and how it is scored").
 
 A detection is a true positive when it lies within `edge_tol_m` of a true edge (or round
 boundary), its heading is within `heading_tol_deg` of that edge's inward normal (toward the
@@ -11,17 +12,22 @@ detection on it is a true negative. Blocked stretches at the two ends of a strai
 only the structure's own legs block are its corners, which the method excludes by design, and
 are not counted. Seats, and detections, whose box the camera did not see at all are counted
 apart as unobserved.
+
+The clear floor space in front of a location does not enter these counts (a seat is its box). It is
+judged beside them: every true positive and duplicate carries the oracle's ADA clear-floor flag at
+its own location (`sim.oracle.clear_floor_blockers`), to compare with perception's `floor_clear`.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from common.geometry import Pose2D, angle_diff, oriented_box_corners, polygons_overlap
-from sim.oracle import GroundTruth, StructureTruth, placement_blockers
+from sim.oracle import GroundTruth, StructureTruth, clear_floor_blockers, placement_blockers
 from sim.solids import Solid
 from sim.visibility import box_samples, observed_fraction
 
@@ -38,6 +44,7 @@ class Label:
     reason: str             # e.g. "seat", "off_edge", "blocked by table:leg", "corner"
     structure_id: str | None = None
     where: str | None = None  # "<structure>.<side>" or "<structure>.round"
+    floor_clear_truth: bool | None = None  # tp / duplicate: the oracle's ADA clear floor space there is free
 
 
 @dataclass(frozen=True)
@@ -135,6 +142,7 @@ def score(detections, truth: GroundTruth, solids: list[Solid], *, visibility=Non
     counted apart. Seats use the oracle's `observed_fraction` when it was set with `observe()`.
     """
     cfg = truth.config
+    detections = list(detections)
     tol_rad = math.radians(heading_tol_deg)
     labels: list[Label] = []
     per_interval: dict[tuple[str, int], list[tuple[float, int, Pose2D]]] = {}
@@ -199,8 +207,38 @@ def score(detections, truth: GroundTruth, solids: list[Solid], *, visibility=Non
             hit = any(k == key and (_in_arc(p, a, b) if key.endswith(".round") else a <= p <= b) for k, p in wrong)
             tn += 0 if hit else 1
     fp = sum(1 for l in verdict.values() if l.verdict == "fp")
+    for i, l in verdict.items():
+        if l.verdict in ("tp", "duplicate"):
+            verdict[i] = dataclasses.replace(l, floor_clear_truth=not clear_floor_blockers(solids, detections[i].location,
+                                                                                           cfg))
     return Score(tp, fp, tn, fn, dup, len(truth.seats), unobs_seats, unobs_det,
                  tuple(verdict[i] for i in sorted(verdict)))
+
+
+def floor_agreement(candidates, labels) -> dict:
+    """Perception's clear-floor verdict on the true positives against the oracle's ADA flag at the
+    same locations: how many TPs the oracle finds blocked (`tp_floor_blocked_truth`) and perception
+    reported blocked (`tp_floor_blocked`); `agree` (both the same), `missed_block` (perception clear,
+    the oracle blocked: the unsafe disagreement), `extra_block` (perception blocked, the oracle clear;
+    perception checks up to the seated user's head, the oracle below the knee height) and
+    `unseen` (perception did not see that floor)."""
+    out = dict.fromkeys(("tp_floor_blocked_truth", "tp_floor_blocked", "agree", "missed_block", "extra_block",
+                         "unseen"), 0)
+    for l in labels:
+        if l.verdict != "tp":
+            continue
+        mine, true = candidates[l.index].floor_clear, l.floor_clear_truth
+        out["tp_floor_blocked_truth"] += true is False
+        out["tp_floor_blocked"] += mine is False
+        if mine is None:
+            out["unseen"] += 1
+        elif mine == true:
+            out["agree"] += 1
+        elif mine:
+            out["missed_block"] += 1
+        else:
+            out["extra_block"] += 1
+    return out
 
 
 def _seats_by_group(st: StructureTruth) -> dict[tuple[str, int], list]:

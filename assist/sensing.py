@@ -32,6 +32,7 @@ class Candidate:
     status: str              # free / unobserved
     confidence: float
     method: str
+    floor_clear: bool | None = None   # ADA clear floor space in front seen free (None: not checked)
 
 
 def odom_to_world(odom: Pose2D, true: Pose2D) -> Pose2D:
@@ -51,7 +52,7 @@ def perceive_in_odometry(frame, odom: Pose2D, cam: CameraConfig, pcfg, chair: Wh
     T = camera_pose_world(odom, cam)
     result = perceive(frame.points, T, pcfg, camera=intrinsics_of(frame, cam), rng=rng, wheelchair=chair)
     cands = tuple(Candidate(f"s{c.structure_id}.{i}", str(c.structure_id), c.location, c.dock_pose, c.staging_pose,
-                            c.status, c.confidence, c.method) for i, c in enumerate(result.candidates))
+                            c.status, c.confidence, c.method, c.floor_clear) for i, c in enumerate(result.candidates))
     P = frame.camera_points()
     return result, cands, P @ T[:3, :3].T + T[:3, 3]
 
@@ -128,7 +129,7 @@ def oracle_candidates(truth, odom: Pose2D, true: Pose2D) -> tuple[Candidate, ...
     """The ground-truth seats, expressed in the odometry frame."""
     w2o = odom_to_world(odom, true).inverse()
     return tuple(Candidate(s.id, s.structure_id, w2o.compose(s.location), w2o.compose(s.dock), w2o.compose(s.staging),
-                           "free", 1.0, "oracle") for s in truth.seats if s.dock_free)
+                           "free", 1.0, "oracle", s.floor_clear) for s in truth.seats if s.dock_free)
 
 
 def nearest(items, target: Pose2D, max_dist_m: float, max_heading_rad: float, location_of=lambda c: c.location):

@@ -57,7 +57,8 @@ circle_min_outline_fraction: 0.6  # a whole top seen: the outline follows the ci
 circle_min_arc_deg: 150.0         # a rectangle's outline touches its circumcircle only near the corners (< 10 %)
 circle_ransac_iterations: 200     # triples: with half the outline on the circle, 200 draws miss with p < 1e-12
 # III-D refined (perception/rim_fit.py): the circle is refitted to the hull vertices where rays show the
-# real rim (probed outward every 1 cm, two Kinect pixels at 3 m, out to edge_probe_m), the other vertices
+# real rim (probed outward every 1 cm, two Kinect pixels at 3 m, out to edge_probe_m; straight edges are
+# probed the same way), the other vertices
 # being lower bounds. At least 60 deg of rim evidence (a centre shifted toward the camera with a smaller
 # radius fits a short near arc as well; the lower bounds hold it from 60 deg on). Measured on the 4
 # simulated round-table views x 10 noisy frames (round_table_2_objects_3_chairs, round_table_3_chairs,
@@ -74,10 +75,19 @@ corner_method: min_area_rect  # Table I: minimum-area rectangle (faster and fewe
 rect_trim_fraction: 0.002   # quantile trimmed off each side: 2.4 mm on a 1.2 m top, drops stray returns
 grid_cell_m: 0.02           # Hough-lines grid (3x3 morphology on it, as the paper)
 edge_step_m: 0.025          # lambda step of Eq. (1): the box slides in 2.5 cm strips
-edge_probe_m: 0.08          # an edge is confirmed by probing 8 cm inside and outside it (> 2 strided pixels at 3 m)
+# An edge is confirmed where the top was seen 8 cm inside it (> 2 strided pixels at 3 m) and the rays
+# show it ended just outside: probes step out every rim_probe_step_m up to 8 cm at the top's height;
+# while a probe measures a surface at its own depth (within the range tolerance: the top, its edge
+# face, or a wall or backrest standing against it) the walk goes on; the first that does not decides:
+# the ray went on past it (confirmed), something nearer hides it (not confirmed: most often a pushed-in
+# chair's backrest, whose seat stands in the knee space), no return (below).
+edge_probe_m: 0.08
 # A pixel with no return beyond an edge shows the top ended only where a top would have returned:
-# depth sensors lose horizontal surfaces at grazing incidence (the simulated Kinect at 80 deg from
-# the normal; Kinect v1 returns thin out from about 75 deg), so beyond 75 deg "no return" proves nothing.
+# depth sensors lose horizontal surfaces at grazing incidence, so beyond this angle from the normal
+# "no return" proves nothing. 80 deg is where the simulated Kinect stops returning (config/camera.yaml
+# grazing_max_deg); a real Kinect v1's returns thin out from about 75 deg, the safer value for real clouds.
+# Beyond it the edge is unseeable (unknown, not "no edge"): on a straight edge confirmed over at
+# least one box width it still carries locations, the edge's line running on through it.
 edge_max_incidence_deg: 80.0
 # Beyond where the top itself is seen, its front face (looking at the camera) still shows the edge:
 # points within 3 cm of the edge's line, 1 to 6 cm below the top (tops are 18-50 mm thick), with
@@ -102,7 +112,13 @@ box_floor_margin_m: 0.03    # the floor is not an obstacle: ignore points within
 box_margin_m: 0.01
 box_max_points: 20          # at 640 x 480: a 5 cm leg at 3 m shows 1000+ px, noise a handful
 corner_clearance_m: 0.0     # the box stays within the edge; the corner itself is excluded by that
-min_edge_support: 0.8       # a location needs 80 % of the edge under its box confirmed as a seen edge
+# A location needs 80 % of the edge under its box confirmed as a seen edge, or unseeable (beyond the
+# grazing limit) on a straight edge confirmed over at least a box width. Measured with the unseeable
+# stretches over the 12 shipped scenes, every viewpoint, 10 noisy frames (290 frames): 5 more true
+# positives (table_4_chairs at 45 deg: 78 % of the back seat's edge confirmed, the rest beyond 80 deg),
+# no new false positive; counting stretches hidden behind something as well put a box over a pushed-in
+# chair's hidden seat, behind its backrest, in all 10 frames of table_4_chairs at -45 deg: they do not count.
+min_edge_support: 0.8
 # Free stretches are searched with the box centre every 5 mm (the ground-truth oracle's sweep step; the
 # strips of Eq. (1) stay at edge_step_m): a free stretch a few centimetres long between two legs shows,
 # and its ends are known to 5 mm.
@@ -133,6 +149,14 @@ floor_clear_min_height_m: 0.05   # a threshold strip or cable is no obstacle
 floor_clear_head_margin_m: 0.15
 floor_clear_max_points: 20
 floor_clear_min_observed: 0.5
-# A location whose clear floor space is seen blocked is no docking location: "drop" removes it (and says
-# so in the refusals, code floor_space_blocked); "keep" reports it with floor_clear false.
-floor_blocked: drop
+# A location whose clear floor space is seen blocked (the chair cannot stand in front of it):
+# "keep" reports it with floor_clear false and confidence 0 (the ground truth scores the box alone,
+# assist/scoring.py; the closed loop drives only to locations not seen blocked); "keep_free" (default)
+# does so when its knee space was seen free (status free), and drops it, saying so in the refusals
+# (code floor_space_blocked), when its box was not seen either: nothing seen speaks for it, the floor
+# speaks against it, and no chair can approach to look. Measured over the 12 shipped scenes, every
+# viewpoint, 10 noisy frames (290 frames), against "drop": "keep" adds 33 true positives (20 seen free,
+# behind pulled-out chairs and walls; 13 unobserved) and 19 false positives, all unobserved boxes (2-16 %
+# seen) under the back edge of a desk against a wall, which a hidden modesty panel and pedestal block;
+# "keep_free" adds the 20 seen free and no false positive.
+floor_blocked: keep_free

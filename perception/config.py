@@ -49,7 +49,7 @@ class PerceptionConfig:
     circle_min_outline_fraction: float = param(0.6, gt=0.0, le=1.0)
     circle_min_arc_deg: float = param(150.0, gt=0.0, le=360.0)
     circle_ransac_iterations: int = param(200, ge=10)
-    rim_probe_step_m: float = param(0.01, gt=0.0, le=0.1, doc="step of the outward probes that show a round top's rim")
+    rim_probe_step_m: float = param(0.01, gt=0.0, le=0.1, doc="step of the outward probes that show where a top ends")
     rim_no_return_max_deg: float = param(75.0, gt=0.0, lt=90.0, doc="no return proves a rim only below this incidence")
     rim_min_arc_deg: float = param(60.0, gt=0.0, le=360.0, doc="rim evidence needed to refit the circle")
     # III-C corners and edges.
@@ -93,7 +93,7 @@ class PerceptionConfig:
     floor_clear_head_margin_m: float = param(0.15, ge=0.0, le=1.0, doc="above the chair's tallest part")
     floor_clear_max_points: int = param(20, ge=0, doc="at 640 x 480, scaled like eta")
     floor_clear_min_observed: float = param(0.5, ge=0.0, le=1.0)
-    floor_blocked: Literal["drop", "keep"] = "drop"
+    floor_blocked: Literal["keep_free", "keep", "drop"] = param("keep_free", doc="locations whose clear floor space is seen blocked")
 
     def check(self):
         if self.max_height_m <= self.min_height_m:

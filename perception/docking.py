@@ -12,7 +12,7 @@ from common.geometry import Pose2D
 from common.robot import WheelchairConfig
 from perception.config import PerceptionConfig
 from perception.confidence import confidence, plane_quality
-from perception.edges import (EdgeGeom, TopGrid, circle_edge, confirm_edge, extend_along_face, face_points, rect_edges,
+from perception.edges import (EdgeGeom, TopGrid, circle_edge, edge_evidence, extend_along_face, face_points, rect_edges,
                               rect_hough, rect_min_area, runs, uncontradicted, without_thin_strips)
 from perception.objects import ObjectAnchor, find_objects, nearest_edge_point
 from perception.rim_fit import refine_round_top
@@ -119,13 +119,20 @@ def dock_structure(sid: int, patch: SurfacePatch, P: np.ndarray, ranges: np.ndar
         fxy = face_points(P, H, cfg)
         edges, face = zip(*(extend_along_face(e, fxy, cfg) for e in rect_edges(corners, cfg.edge_step_m)))
         edges = list(edges)
-    confirmed = [confirm_edge(e, H, top, view, cfg) for e in edges]
+    evidence = [edge_evidence(e, H, top, view, cfg) for e in edges]
+    confirmed = [c for c, _ in evidence]
     if shape.shape != "circular":
         confirmed = [c | f for c, f in zip(confirmed, face)]
+    unseeable = [u & ~c for (_, u), c in zip(evidence, confirmed)]
     support = [float(c.mean()) if len(c) else 0.0 for c in confirmed]
-    # Where boxes may go: confirmed stretches of straight edges (their extent is only known where
-    # seen); on a round top, wherever no ray contradicts the fitted circle.
-    usable = [uncontradicted(e, H, view, cfg) if e.kind == "circle" else c for e, c in zip(edges, confirmed)]
+    # Where boxes may go. On a round top, wherever no ray contradicts the fitted circle. On a
+    # straight edge, its confirmed stretches, and the stretches beyond the sensor's grazing limit
+    # of an edge confirmed over at least one box width: a top's edge is straight, so a seat-long
+    # confirmed stretch fixes its line through them (as a circle fitted over a wide arc fixes a
+    # round rim). Stretches cut by the view's end, or hidden behind something, are never usable.
+    usable = [uncontradicted(e, H, view, cfg) if e.kind == "circle"
+              else c | (u if sup * e.length_m >= cfg.box_width_m else False)
+              for e, c, u, sup in zip(edges, confirmed, unseeable, support)]
     lap("edges")
     ctx = _context(P, ranges, patch.index, H, view, scales, cfg, chair)
     anchors = find_objects(P, patch, shape.hull, scales.object_min, cfg)
@@ -162,7 +169,7 @@ def dock_structure(sid: int, patch: SurfacePatch, P: np.ndarray, ranges: np.ndar
             partial = support[i] < _PARTIAL_SUPPORT
         out_edges.append(Edge(i, e.kind, tuple(map(float, e.start)), tuple(map(float, e.end)), float(e.length_m),
                               support[i], bool(partial), tuple(runs(confirmed[i], e.s)),
-                              tuple((float(a), float(b)) for a, b in intervals)))
+                              tuple((float(a), float(b)) for a, b in intervals), tuple(runs(unseeable[i], e.s))))
     structure = Structure(
         sid, shape.shape, float(H), int(round(len(patch.index) * scales.weight)), float(patch.rms_m), float(patch.tilt_deg),
         float(polygon_area(shape.hull)), tuple(tuple(map(float, v)) for v in shape.hull), tuple(out_edges),
@@ -180,11 +187,12 @@ def _candidate(sid: int, e: EdgeGeom, s: float, is_anchor: bool, ctx: BoxContext
     obs = observed_fraction(ctx, p, t, n)
     sup = float(support_at(e, confirmed, np.array([s]), cfg.box_width_m)[0])
     loc = Pose2D(float(p[0]), float(p[1]), math.atan2(n[1], n[0]))
+    floor = floor_clear(ctx, p, t, n)
     return DockingCandidate(
         structure_id=sid, edge_index=e.index, location=loc, dock_pose=chair.dock_pose(loc),
         staging_pose=chair.staging_pose(loc), method="object" if is_anchor else "sequential",
         status="free" if obs >= cfg.free_min_observed_fraction else "unobserved",
-        confidence=confidence(obs, sup, quality), observed_fraction=obs, edge_support=sup,
-        points_in_box=int(round(cnt * ctx.weight)), floor_clear=floor_clear(ctx, p, t, n),
+        confidence=confidence(obs, sup, quality, floor), observed_fraction=obs, edge_support=sup,
+        points_in_box=int(round(cnt * ctx.weight)), floor_clear=floor,
         box_corners=tuple(tuple(map(float, c)) for c in box_corners(p, t, n, cfg.box_width_m, cfg.box_depth_m)),
         arc_position_m=float(s))

@@ -8,14 +8,20 @@ import math
 
 import numpy as np
 
+from perception.config import PerceptionConfig
 from perception.types import PerceptionResult
 
 _STATUS_COLOUR = {"free": "#1a9850", "unobserved": "#fdae61"}
 _MAX_DRAWN_POINTS = 60000
+_FLOOR_BLOCKED_COLOUR = "#7f7f7f"
 
 
-def draw_result(result: PerceptionResult, points_frame: np.ndarray | None, path: str, title: str = "") -> None:
-    """Write a PNG. `points_frame`: (N, 3) points in the result's frame (None: structures only)."""
+def draw_result(result: PerceptionResult, points_frame: np.ndarray | None, path: str, title: str = "",
+                config: PerceptionConfig | None = None) -> None:
+    """Write a PNG. `points_frame`: (N, 3) points in the result's frame (None: structures only).
+    `config`: the settings the result came from (for the size of the clear floor space drawn in front
+    of a location seen blocked; default the built-in ones)."""
+    cfg = config or PerceptionConfig()
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -51,7 +57,13 @@ def draw_result(result: PerceptionResult, points_frame: np.ndarray | None, path:
     for c in result.candidates:
         box = np.array(c.box_corners + (c.box_corners[0],))
         colour = _STATUS_COLOUR[c.status]
-        ax.plot(box[:, 0], box[:, 1], "-", color=colour, lw=1.2)
+        blocked = c.floor_clear is False   # reported, but the chair cannot stand in front of it
+        ax.plot(box[:, 0], box[:, 1], "--" if blocked else "-", color=colour, lw=1.2)
+        if blocked:
+            h, t = c.location.heading, np.array([-c.location.heading[1], c.location.heading[0]])
+            p0, half = c.location.xy, 0.5 * cfg.floor_space_width_m * t
+            space = np.array([p0 - half, p0 + half, p0 + half - cfg.floor_space_length_m * h, p0 - half - cfg.floor_space_length_m * h])
+            ax.fill(space[:, 0], space[:, 1], color=_FLOOR_BLOCKED_COLOUR, alpha=0.2, hatch="//", lw=0.6)
         ax.plot(c.location.x_m, c.location.y_m, "o", color=colour, ms=7,
                 mec="black" if c.method == "object" else colour)
         h = c.location.heading
@@ -62,6 +74,8 @@ def draw_result(result: PerceptionResult, points_frame: np.ndarray | None, path:
     for status, colour in _STATUS_COLOUR.items():
         ax.plot([], [], "o", color=colour, label=f"location ({status})")
     ax.plot([], [], "o", color="white", mec="black", label="object anchor")
+    if any(c.floor_clear is False for c in result.candidates):
+        ax.fill([], [], color=_FLOOR_BLOCKED_COLOUR, alpha=0.3, hatch="//", label="clear floor space blocked")
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")

@@ -6,8 +6,10 @@ on the morphological boundary of the top's grid.
 
 A camera sees part of a table. The rectangle fitted to the visible top spans what was seen, never
 more; an edge sample is *confirmed* only where the top was seen just inside it and the camera saw
-past it just outside (not the image border, not the range limit, not something in front). Only
-confirmed stretches carry docking locations.
+past it just outside (not the image border, not the range limit, not something in front), and
+*unseeable* where no sensor could have (a top just outside would lie beyond the grazing angle of
+its returns). Confirmed stretches carry docking locations, and so do the unseeable stretches of an
+edge confirmed over at least one box width (`perception.docking`).
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ import numpy as np
 
 from perception.config import PerceptionConfig
 from perception.round_boundary import boundary_points
-from perception.visibility import DepthView
+from perception.visibility import NO_RETURN_RANGE_FRACTION, DepthView
 
 # Face points per 2.5 cm of edge to count it as seen (a 3 cm face at 3 m gives about 8 in the
 # working set), and the longest extension: a desk or workbench is at most about 3 m long.
@@ -224,17 +226,71 @@ class TopGrid:
         return out
 
 
-def confirm_edge(edge: EdgeGeom, height_m: float, top: TopGrid, view: DepthView | None,
-                 cfg: PerceptionConfig) -> np.ndarray:
-    """Per sample: the top was seen just inside, and a ray reached just outside at the top's height."""
-    inside = top.seen(edge.xy + cfg.edge_probe_m * edge.inward)
+# Outcomes of walking outward from an edge sample (`walk_out`).
+CONTINUES, ENDED, HIDDEN, FADED, OUT_OF_VIEW = range(5)
+
+
+def walk_out(xy: np.ndarray, outward: np.ndarray, height_m: float, view: DepthView, cfg: PerceptionConfig) -> np.ndarray:
+    """Per start point (K, 2): what the camera shows past it along `outward` (K, 2) at `height_m`.
+
+    Probes step out every `rim_probe_step_m` up to `edge_probe_m`, at full sensor resolution. While
+    a probe's pixel measures about the probe's own depth (within the range tolerance), a surface is
+    there: the top, its edge face, or something standing against it (a wall a few centimetres
+    behind the edge cannot be told from the top going on). The first probe that does not decides:
+    ENDED when the ray went on past it, or it has no return where a level surface would have
+    returned (well inside the frame's range, below `edge_max_incidence_deg`); HIDDEN when something
+    nearer stands in front of it; FADED when it has no return beyond the grazing angle (a top there
+    would not have returned either); OUT_OF_VIEW when it leaves the image or the measured range.
+    CONTINUES when every probe measured a surface."""
+    steps = np.arange(cfg.rim_probe_step_m, cfg.edge_probe_m + 1e-9, cfg.rim_probe_step_m)
+    n, k = len(xy), len(steps)
+    if n == 0:
+        return np.zeros(0, np.int64)
+    # Every probe of every start point at once: (n, k) flattened row by row.
+    pxy = (xy[:, None, :] + steps[None, :, None] * outward[:, None, :]).reshape(-1, 2)
+    P = np.c_[pxy, np.full(len(pxy), height_m)]
+    d = P - view.frame.t
+    r = np.sqrt(np.einsum("ij,ij->i", d, d))
+    tol = cfg.height_tol(r)
+    z, m, inside = view.measured(P, with_inside=True, full=True)
+    cos_inc = np.abs(d[:, 2]) / np.maximum(r, 1e-9)
+    cos_limit = math.cos(math.radians(cfg.edge_max_incidence_deg))
+    with np.errstate(invalid="ignore"):
+        surface = np.isfinite(m) & (np.abs(m - z) <= tol)
+        past = np.isfinite(m) & (m > z + tol)
+        nearer = np.isfinite(m) & (m < z - tol)
+    none = inside & ~np.isfinite(m)
+    empty = none & (cos_inc > cos_limit) & (r < NO_RETURN_RANGE_FRACTION * view.max_range_m)
+    code = np.select([~inside | (r > cfg.max_surface_range_m), past | empty, nearer, none & (cos_inc <= cos_limit)],
+                     [OUT_OF_VIEW, ENDED, HIDDEN, FADED], OUT_OF_VIEW).reshape(n, k)
+    off = ~surface.reshape(n, k)
+    first = off.argmax(axis=1)   # the first probe that did not measure a surface
+    return np.where(off.any(axis=1), code[np.arange(n), first], CONTINUES)
+
+
+def edge_evidence(edge: EdgeGeom, height_m: float, top: TopGrid, view: DepthView | None,
+                  cfg: PerceptionConfig) -> tuple[np.ndarray, np.ndarray]:
+    """(confirmed, unseeable) per edge sample.
+
+    confirmed: the top was seen just inside, and just outside the camera shows it ended
+    (`walk_out` ENDED). unseeable: not confirmed only because of the sensor itself: a level surface
+    just outside (and just inside, unless the top was seen there) would lie beyond the grazing angle
+    at which the sensor still returns (FADED), so its "no return" neither confirms nor denies that
+    the top goes on. Such a stretch is unknown, not "no edge". Not unseeable: samples cut off by the
+    image border or the range limit (the view ends there and the top may go on), and samples hidden
+    behind something nearer: what rises above a top just past its edge is most often a pushed-in
+    chair's backrest, whose seat then stands in the knee space, hidden by the same backrest."""
+    inside_xy = edge.xy + cfg.edge_probe_m * edge.inward
+    inside = top.seen(inside_xy)
     if view is None:
-        return inside
-    out_xy = edge.xy - cfg.edge_probe_m * edge.inward
-    P = np.c_[out_xy, np.full(len(out_xy), height_m)]
-    r = np.linalg.norm(P - view.frame.t, axis=1)
-    in_range = r <= cfg.max_surface_range_m  # beyond it the top is not measured: the view ends there
-    return inside & in_range & view.seen_past(P, cfg.height_tol(r), cfg.edge_max_incidence_deg)
+        return inside, np.zeros(len(inside), bool)
+    past = walk_out(edge.xy, -edge.inward, height_m, view, cfg)
+    confirmed = inside & (past == ENDED)
+    unseeable = (past == FADED) & inside
+    ask = np.flatnonzero((past == FADED) & ~inside)   # the top not seen inside either: faded there too?
+    if len(ask):
+        unseeable[ask] = view.faded(np.c_[inside_xy[ask], np.full(len(ask), height_m)], cfg.edge_max_incidence_deg)
+    return confirmed, unseeable
 
 
 def uncontradicted(edge: EdgeGeom, height_m: float, view: DepthView | None, cfg: PerceptionConfig) -> np.ndarray:

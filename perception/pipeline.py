@@ -192,14 +192,18 @@ def perceive(points: np.ndarray, T_world_camera: np.ndarray | None, config: Perc
         structures.append(st)
         candidates.extend(cands)
     blocked = [c for c in candidates if c.floor_clear is False]
-    if blocked and cfg.floor_blocked == "drop":
-        # The box is free, but the chair could not stand in front of it: not a docking location.
-        candidates = [c for c in candidates if c.floor_clear is not False]
+    # The chair could not stand in front of these. "keep_free" reports those whose knee space was
+    # seen free (with floor_clear false); one whose box was not seen either has no evidence for it,
+    # concrete evidence against docking there, and cannot be approached to look: dropped.
+    dropped = {"drop": blocked, "keep_free": [c for c in blocked if c.status != "free"], "keep": []}[cfg.floor_blocked]
+    if dropped:
+        candidates = [c for c in candidates if not any(c is d for d in dropped)]
         where = "; ".join(f"({c.location.x_m:.2f}, {c.location.y_m:.2f}) heading "
-                          f"{math.degrees(c.location.yaw_rad):.0f} deg" for c in blocked)
+                          f"{math.degrees(c.location.yaw_rad):.0f} deg" for c in dropped)
+        what = "free knee space" if cfg.floor_blocked == "drop" else "knee space not seen (unobserved)"
         refusals.append(Refusal(
             "floor_space_blocked",
-            f"{len(blocked)} location(s) with free knee space dropped: something stands in the clear floor space "
+            f"{len(dropped)} location(s) with {what} dropped: something stands in the clear floor space "
             f"in front of the edge, below {floor_top_m(chair, cfg):.2f} m, where the chair and its user would be: "
             f"{where} (floor_blocked: keep in the perception config reports them with floor_clear false)"))
     if view is None:

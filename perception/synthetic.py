@@ -81,7 +81,7 @@ def _hit_box(o, d, b: Box):
     hi = np.array([b.lx / 2, b.ly / 2, b.z1])
     org = np.array([ox, oy, o[2]])
     D = np.stack([dx, dy, d[:, 2]], axis=1)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):  # rays parallel to a face: +-inf
         t1 = (lo - org) / D
         t2 = (hi - org) / D
     tmin = np.nanmax(np.minimum(t1, t2), axis=1)

@@ -60,7 +60,9 @@ class Edge:
     and the camera saw past it (not cut by the image border, the range limit or something in front).
     `observed_intervals` are the confirmed stretches as arc-length (s0, s1) from `start_xy`
     (for a circle: counter-clockwise from angle 0). `partial` marks an edge whose true length is unknown
-    because one of its ends was not seen as a corner."""
+    because one of its ends was not seen as a corner. `unseeable_intervals` are the stretches no sensor
+    could have confirmed (a top there would lie beyond the grazing angle of its returns); on a straight
+    edge confirmed over at least a box width they carry locations, as the edge's line runs on."""
 
     index: int
     kind: Literal["line", "circle"]
@@ -71,11 +73,13 @@ class Edge:
     partial: bool
     observed_intervals: tuple[tuple[float, float], ...] = ()
     free_intervals: tuple[tuple[float, float], ...] = ()
+    unseeable_intervals: tuple[tuple[float, float], ...] = ()
 
     def to_dict(self) -> dict:
         return {"index": self.index, "kind": self.kind, "start_xy": _r(self.start_xy), "end_xy": _r(self.end_xy),
                 "length_m": _r(self.length_m), "support": _r(self.support, 3), "partial": self.partial,
-                "observed_intervals": _r(self.observed_intervals), "free_intervals": _r(self.free_intervals)}
+                "observed_intervals": _r(self.observed_intervals), "free_intervals": _r(self.free_intervals),
+                "unseeable_intervals": _r(self.unseeable_intervals)}
 
 
 @dataclass(frozen=True)
@@ -113,7 +117,10 @@ class DockingCandidate:
 
     `location`: the edge point at the middle of the box's outer face; yaw points under the table.
     `status`: "free" when enough of the box volume was seen empty, "unobserved" when the camera's
-    rays did not reach it (no points block it, but it was not seen either: never silently safe)."""
+    rays did not reach it (no points block it, but it was not seen either: never silently safe).
+    `floor_clear`: the ADA clear floor space in front of the edge (30 x 48 in, up to the seated
+    user's head) seen free (True), seen blocked (False: the knee space may be free, but the chair
+    cannot stand in front of it; confidence 0) or not seen (None)."""
 
     structure_id: int
     edge_index: int

@@ -23,7 +23,7 @@ _VIRTUAL_FOCAL_PX = 580.0
 _MAX_VIRTUAL_PX = 2048
 # A pixel without a return says "nothing here" only for points clearly nearer than the farthest
 # return of the frame; near the range limit it may just be too far to measure.
-_NO_RETURN_RANGE_FRACTION = 0.9
+NO_RETURN_RANGE_FRACTION = 0.9
 
 
 @dataclass(frozen=True, eq=False)
@@ -64,20 +64,16 @@ class DepthView:
         with np.errstate(invalid="ignore"):
             return np.isfinite(m) & (m >= z - tol_m)
 
-    def seen_past(self, P_frame: np.ndarray, tol_m: np.ndarray | float, max_incidence_deg: float) -> np.ndarray:
-        """Like `observed`, but a pixel with no return also counts where a horizontal surface at the
-        point would have returned: well inside the frame's range and seen at less than
-        `max_incidence_deg` from its normal (beyond that the sensor's returns fade at grazing angles).
-        Used to tell where a top ended, never as evidence of free space."""
+    def faded(self, P_frame: np.ndarray, max_incidence_deg: float) -> np.ndarray:
+        """Per point (gravity frame): its pixel has no return, and a horizontal surface at the point
+        would be seen there at `max_incidence_deg` or more from its normal, where the sensor's returns
+        fade (grazing incidence). Such a "no return" proves nothing about whether a top goes on;
+        nor does anything else the camera measured. Points outside the image are out of view."""
         z, m, inside = self.measured(P_frame, with_inside=True)
         d = P_frame - self.frame.t
         rng_m = np.sqrt(np.einsum("ij,ij->i", d, d))
         cos_inc = np.abs(d[:, 2]) / np.maximum(rng_m, 1e-9)
-        with np.errstate(invalid="ignore"):
-            hit = np.isfinite(m) & (m >= z - tol_m)
-        empty = (inside & np.isnan(m) & (rng_m < _NO_RETURN_RANGE_FRACTION * self.max_range_m)
-                 & (cos_inc > math.cos(math.radians(max_incidence_deg))))
-        return hit | empty
+        return inside & np.isnan(m) & (cos_inc <= math.cos(math.radians(max_incidence_deg)))
 
 
 def _block_min(z: np.ndarray, b: int) -> np.ndarray:

@@ -135,6 +135,18 @@ def print_summary(doc: dict, out) -> None:
             print(f"{m if g == 'all' else '':20s} {g:6s} only free: TP {f['tp']:4d} FP {f['fp']:4d} FN {f['fn']:4d}  "
                   f"precision {_ratio(f['precision'])} recall {_ratio(f['recall'])};  missed with edge out of view "
                   f"{s['fn_edge_out_of_view']:4d}, recall with edge in view {_ratio(s['recall_edge_in_view'])}", file=out)
+    print("\nClear floor space (ADA 30 x 48 in) in front of the true positives, not part of the counts above "
+          "(a seat is its box): blocked in the true geometry (oracle, below the knee height) / reported blocked by "
+          "perception (floor_clear false, up to the seated user's head); perception against the oracle at the same "
+          "locations: agree, perception clear where the oracle is blocked, perception blocked where the oracle is "
+          "clear, floor not seen by perception:", file=out)
+    for m, res in doc["results"].items():
+        for g, s in res["summary"].items():
+            f = s["floor"]
+            print(f"{m if g == 'all' else '':20s} {g:6s} TP {s['tp']:4d}: blocked {f['tp_floor_blocked_truth']:3d} true / "
+                  f"{f['tp_floor_blocked']:3d} perceived;  agree {f['agree']:4d}, perceived clear but blocked "
+                  f"{f['missed_block']:3d}, perceived blocked but clear {f['extra_block']:3d}, not seen {f['unseen']:3d}",
+                  file=out)
     for m, res in doc["results"].items():
         for title, key in (("false positives by reason", "fp_reasons"), ("false negatives by reason", "fn_reasons")):
             items = res[key]

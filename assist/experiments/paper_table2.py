@@ -24,8 +24,11 @@ import numpy as np
 from common.errors import InputError
 
 METHODS = ("vertical_histogram", "ransac")
+# Clear floor space of the true positives (assist.scoring.floor_agreement), beside the headline counts.
+FLOOR_COUNTS = ("tp_floor_blocked_truth", "tp_floor_blocked", "agree", "missed_block", "extra_block", "unseen")
 _SUMMED = ("seats", "safe", "tp", "tn", "fp", "fn", "duplicates", "unobserved_seats", "unobserved_detections",
-           "detections", "fn_edge_out_of_view", "free_tp", "free_tn", "free_fp", "free_fn")
+           "detections", "fn_edge_out_of_view", "free_tp", "free_tn", "free_fp", "free_fn",
+           *(f"floor_{k}" for k in FLOOR_COUNTS))
 _EXAMPLES_PER_REASON = 3
 
 
@@ -46,8 +49,10 @@ def register(sub):
 
 
 def _frame_row(scene, view, run, seed, method, judged, free, diag, pcfg) -> dict:
+    from assist.scoring import floor_agreement
     s, res, f = judged.score, judged.result, free.score
     out_of_view = sum(1 for m in diag["missed_seats"] if m["edge_in_view"] < pcfg.min_edge_support)
+    floor = floor_agreement(res.candidates, s.labels)
     return {"scene": scene, "view": view, "run": run, "seed": seed, "method": method,
             "seats": s.seats, "safe": s.safe_locations, "tp": s.tp, "tn": s.tn, "fp": s.fp, "fn": s.fn,
             "duplicates": s.duplicates, "unobserved_seats": s.unobserved_seats,
@@ -58,6 +63,7 @@ def _frame_row(scene, view, run, seed, method, judged, free, diag, pcfg) -> dict
             "fn_reasons": ";".join(m["reason"] for m in diag["missed_seats"]),
             "fn_edge_out_of_view": out_of_view,
             "free_tp": f.tp, "free_tn": f.tn, "free_fp": f.fp, "free_fn": f.fn,
+            **{f"floor_{k}": v for k, v in floor.items()},
             "refusals": ";".join(res.refusal_codes),
             "locations": locations_text(res.candidates, s.labels)}
 
@@ -93,6 +99,7 @@ def _summarise(method, frames, details, min_support: float) -> dict:
             tot = {c: sum(r[c] for r in rs) for c in _SUMMED}
             summary[g] = precision_recall(tot["tp"], tot["fp"], tot["fn"])
             summary[g].update({c: tot[c] for c in ("tn", "duplicates", "safe", "fn_edge_out_of_view")})
+            summary[g]["floor"] = {k: tot[f"floor_{k}"] for k in FLOOR_COUNTS}
             # Diagnostics beside the headline (not instead of it): scoring only the locations
             # perception called free, and recall over the seats whose edge the camera saw.
             summary[g]["only_free"] = precision_recall(tot["free_tp"], tot["free_fp"], tot["free_fn"])
@@ -189,8 +196,10 @@ def run(args) -> int:
                               f"{row['perceive_ms']:.0f} ms" + (f"  FP: {row['fp_reasons']}" if row["fp"] else ""),
                               file=sys.stderr, flush=True)
     doc = {"experiment": "paper-table2", "runs": args.runs, "seed": args.seed, "methods": list(methods),
-           "scoring": "assist.scoring (docs/architecture.md, Scoring): TP within 0.10 m of a true edge, heading within "
-                      "10 deg, box free; unobserved seats and detections counted apart",
+           "scoring": "assist.scoring (docs/architecture.md, Perception: what is reported, and how it is scored): TP "
+                      "within 0.10 m of a true edge, heading within 10 deg, box free; unobserved seats and detections "
+                      "counted apart; the clear floor space of the TPs judged beside the counts (summary 'floor')",
+           "perception": {"floor_blocked": base_cfg.floor_blocked, "min_edge_support": base_cfg.min_edge_support},
            "paper": {"runs": 10, "rows": [dataclasses.asdict(r) for r in PAPER_TABLE2 if r.scene in wanted],
                      "summary": paper_summary()},
            "results": {m: _summarise(m, frames, details, base_cfg.min_edge_support) for m in methods},

@@ -81,6 +81,20 @@ def test_json_rows_and_summary(one_run):
     assert doc["paper"]["summary"]["all"]["precision"] == pytest.approx(305 / 315)
 
 
+def test_clear_floor_space_of_the_true_positives_is_reported_beside_the_counts(one_run):
+    """Every true positive's clear floor space is judged against the oracle's ADA flag at its location:
+    agree / perceived clear but blocked / perceived blocked but clear / not seen add up to the TPs."""
+    doc, stderr, _ = one_run
+    res = doc["results"]["vertical_histogram"]
+    for g, s in res["summary"].items():
+        f = s["floor"]
+        assert f["agree"] + f["missed_block"] + f["extra_block"] + f["unseen"] == s["tp"], g
+        assert 0 <= f["tp_floor_blocked"] <= s["tp"] and 0 <= f["tp_floor_blocked_truth"] <= s["tp"]
+    for fr in doc["frames"]:
+        assert fr["floor_agree"] + fr["floor_missed_block"] + fr["floor_extra_block"] + fr["floor_unseen"] == fr["tp"]
+    assert "Clear floor space (ADA 30 x 48 in) in front of the true positives" in stderr
+
+
 def test_printed_table_has_the_papers_layout_and_numbers(one_run):
     _, stderr, _ = one_run   # with --json the table goes to stderr
     assert "Structure & Configuration" in stderr and "False Negatives" in stderr

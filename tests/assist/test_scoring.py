@@ -95,3 +95,46 @@ def test_true_positive_at_the_end_of_a_free_interval_leaves_the_blocked_stretch_
     # A detection on the chair does void it.
     on_chair = score([Det(back.location_at((chair[0].start_m + chair[0].end_m) / 2))], truth, solids)
     assert on_chair.fp == 1 and on_chair.tn == base.tn - 1
+
+
+@dataclass(frozen=True)
+class FloorDet:
+    location: Pose2D
+    floor_clear: bool | None
+
+
+def test_floor_space_is_judged_beside_the_counts_not_in_them():
+    """A chair pulled out in front of the free front stretch blocks the ADA clear floor space there:
+    a detection in front of it is still a true positive (the seat is its box), and carries the
+    oracle's flag, blocked; one further along the edge is clear. floor_agreement compares the flags
+    with perception's."""
+    from assist.scoring import floor_agreement
+    scene = from_dict(Scene, {
+        "name": "floor_fixture",
+        "tables": [{"id": "t", "x_m": 0.0, "y_m": 0.0, "length_m": 3.0, "width_m": 0.8, "height_m": 0.74}],
+        # Pulled out 0.5 m in front of the front edge (y = -0.4) at x = -0.9, facing the table.
+        "chairs": [{"id": "c", "x_m": -0.9, "y_m": -0.9, "yaw_deg": 90.0}],
+    })
+    truth, solids = ground_truth(scene), scene.solids()
+    front = next(e for e in truth.structures[0].edges if e.side == "front")
+    (free,) = front.free
+    blocked_loc = front.location_at(free.start_m + 0.1)   # in front of the chair (x = -1.0)
+    clear_loc = front.location_at(free.end_m - 0.1)       # at x = +1.0
+    assert abs(blocked_loc.x_m + 0.9) < 0.3 and abs(clear_loc.x_m - 0.9) < 0.3
+    dets = [FloorDet(blocked_loc, False), FloorDet(clear_loc, False)]
+    s = score(dets, truth, solids)
+    assert s.tp == 2 and s.fp == 0
+    assert [l.floor_clear_truth for l in s.labels] == [False, True]
+    f = floor_agreement(dets, s.labels)
+    assert f == {"tp_floor_blocked_truth": 1, "tp_floor_blocked": 2, "agree": 1, "missed_block": 0,
+                 "extra_block": 1, "unseen": 0}
+    # Perception calling the blocked one clear is the unsafe disagreement; an unseen floor is apart.
+    dets = [FloorDet(blocked_loc, True), FloorDet(clear_loc, None)]
+    f = floor_agreement(dets, score(dets, truth, solids).labels)
+    assert f["missed_block"] == 1 and f["unseen"] == 1 and f["agree"] == 0 and f["tp_floor_blocked"] == 0
+
+
+def test_false_positives_carry_no_floor_verdict(world):
+    scene, truth, solids = world
+    s = score([Det(Pose2D(0.0, 0.4, -math.pi / 2))], truth, solids)   # on the pushed-in chair
+    assert s.labels[0].verdict == "fp" and s.labels[0].floor_clear_truth is None

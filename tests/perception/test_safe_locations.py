@@ -85,24 +85,46 @@ def test_hidden_box_is_unobserved_never_silently_free(cfg):
 
 def test_floor_space_in_front_is_checked(cfg):
     """A chair standing in front of the edge: the box there is free, but the wheelchair could not
-    stand in front of it. By default the location is dropped and a refusal says so; with
-    floor_blocked: keep it is reported with floor_clear False. Locations beside it stay clear."""
+    stand in front of it. By default (floor_blocked: keep_free) the location, seen free, is reported
+    with floor_clear False and confidence 0; with drop it is dropped and a refusal says so.
+    Locations beside it stay clear."""
     import dataclasses
     chair = S.Box(1.25, 0.0, 0.45, 0.45, 0.0, 0.45)
     pts, T, _ = _desk([chair], leg=0.0, cam=(-0.6, 0.0, 1.3, 0.0, 30.0))
-    every = perceive(pts, T, dataclasses.replace(cfg, floor_blocked="keep"), rng=np.random.default_rng(0)).candidates
-    kept = _near_edge_candidates(type("R", (), {"candidates": every}))
+    assert cfg.floor_blocked == "keep_free"
+    res = perceive(pts, T, cfg, rng=np.random.default_rng(0))
+    kept = _near_edge_candidates(res)
     blocked = [c for c in kept if abs(c.location.y_m) < 0.3]
     clear = [c for c in kept if abs(c.location.y_m) > 0.7]
-    assert blocked and all(c.floor_clear is False for c in blocked)
-    assert clear and all(c.floor_clear is True for c in clear)
+    assert blocked and all(c.floor_clear is False and c.status == "free" and c.confidence == 0.0 for c in blocked)
+    assert clear and all(c.floor_clear is True and c.confidence > 0.5 for c in clear)
+    assert "floor_space_blocked" not in res.refusal_codes
+    assert perceive(pts, T, dataclasses.replace(cfg, floor_blocked="keep"),
+                    rng=np.random.default_rng(0)).candidates == res.candidates
+    dropped = perceive(pts, T, dataclasses.replace(cfg, floor_blocked="drop"), rng=np.random.default_rng(0))
+    assert [c.location for c in _near_edge_candidates(dropped)] == [c.location for c in clear]
+    assert all(c.floor_clear is not False for c in dropped.candidates)
+    (refusal,) = [r for r in dropped.refusals if r.code == "floor_space_blocked"]
+    n_blocked = sum(1 for c in res.candidates if c.floor_clear is False)
+    assert len(dropped.candidates) == len(res.candidates) - n_blocked and f"{n_blocked} location(s)" in refusal.message
+
+
+def test_unobserved_location_with_blocked_floor_space_is_dropped_by_keep_free(cfg):
+    """Seen from 1.6 m the far edge's knee space is hidden (unobserved); a wall 15 cm behind that
+    edge blocks its clear floor space. Nothing seen speaks for such a location and the floor speaks
+    against it: keep_free drops it with a refusal, keep reports it with floor_clear False."""
+    import dataclasses
+    wall = S.Box(3.0 + 0.15 + 0.05, 0.0, 0.10, 3.0, 0.0, 2.0)
+    pts, T, _ = frame(S.rect_table(2.2, 0.0, 1.6, 1.2, leg=0.0) + [wall], cam=(0.0, 0.0, 1.6, 0.0, 35.0),
+                      size=(640, 480))
+    keep = perceive(pts, T, dataclasses.replace(cfg, floor_blocked="keep"), rng=np.random.default_rng(0))
+    far = [c for c in keep.candidates if c.location.x_m > 2.9]
+    assert far and all(c.status == "unobserved" and c.floor_clear is False and c.confidence == 0.0 for c in far)
     res = perceive(pts, T, cfg, rng=np.random.default_rng(0))
-    assert cfg.floor_blocked == "drop"
-    assert [c.location for c in _near_edge_candidates(res)] == [c.location for c in clear]
-    assert all(c.floor_clear is not False for c in res.candidates)
+    assert not [c for c in res.candidates if c.location.x_m > 2.9]
+    assert [c.location for c in res.candidates] == [c.location for c in keep.candidates if c.location.x_m < 2.9]
     (refusal,) = [r for r in res.refusals if r.code == "floor_space_blocked"]
-    n_blocked = sum(1 for c in every if c.floor_clear is False)
-    assert len(res.candidates) == len(every) - n_blocked and f"{n_blocked} location(s)" in refusal.message
+    assert f"{len(far)} location(s) with knee space not seen" in refusal.message
 
 
 def test_something_above_knee_height_behind_the_edge_blocks_the_floor_space(cfg):
