@@ -56,6 +56,15 @@ search:
   # Run-ups tried as direct candidates: reach a point 0.4 or 0.8 m behind the staging pose and drive
   # straight on, which turns a reverse arrival (cusp at the staging pose) into a forward one.
   staging_extensions_m: [0.4, 0.8]
+  # Points past the staging pose where a direct curve may join the straight final approach. From
+  # starts close to the seat the curve otherwise has too little room for its sideways S: 0.29 m
+  # across at the 0.5 m radius takes 0.71 m of run, so it reverses or loops. Measured over 180
+  # starts 1.2-3 m in front of the seats of the three bench scenes: median drive 10.7 s with no
+  # joins, 9.2 s with 0.2 m, 8.8 s with 0.15 and 0.3 m; plans with a gear change 49 -> 27 -> 23.
+  # 0.2 m keeps the join 0.1 m inside config/episode.yaml's 0.3 m refine window: half a second at
+  # the 0.2 m/s approach speed, so the 2 Hz monitor looks at least once on the line before the
+  # window closes.
+  approach_joins_m: [0.2]
   try_forward_only: true
   direct_first: true        # false: always run OMPL (to study the search alone)
   seed: 7

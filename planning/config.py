@@ -53,6 +53,9 @@ class SearchConfig:
     sample_step_m: float = param(0.025, gt=0.0, le=0.5, doc="spacing of the returned path's samples")
     staging_extensions_m: tuple[float, ...] = param((0.4, 0.8), ge=0.0, le=5.0,
                                                     doc="extra straight run-ups before the staging pose tried as direct candidates")
+    approach_joins_m: tuple[float, ...] = param((), ge=0.0, le=5.0,
+                                                doc="points past the staging pose, toward the dock, where a direct "
+                                                    "curve may join the straight final approach")
     try_forward_only: bool = param(True, doc="also try Dubins (forward-only) curves as direct candidates")
     direct_first: bool = param(True, doc="try direct curves before OMPL (off: always search, for experiments)")
     seed: int = param(7, ge=0, doc="OMPL's random seed (set once per process)")

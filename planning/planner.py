@@ -81,36 +81,54 @@ class _Candidates:
     bound is the lowest in the queue; once sampled it goes back with its exact cost. The first sampled
     candidate to come out on top has the lowest cost of all; it is checked, timed and checked again."""
 
-    def __init__(self, cfg: PlannerConfig, validity, spaces, approach_seg):
-        self.cfg, self.validity, self.spaces, self.approach = cfg, validity, spaces, approach_seg
+    def __init__(self, cfg: PlannerConfig, validity, spaces, staging: Pose2D, dock: Pose2D):
+        self.cfg, self.validity, self.spaces = cfg, validity, spaces
         self.heap: list = []
         self.considered = 0
         self._n = 0
-        self._approach_len = approach_seg[1][-1]
+        self._dock = dock
+        # The straight final approach from each point where a path may join it: the staging pose
+        # (0.0) and the points `approach_joins_m` past it, toward the dock.
+        span = math.hypot(dock.x_m - staging.x_m, dock.y_m - staging.y_m)
+        self.joins = {0.0: staging}
+        for j in cfg.search.approach_joins_m:
+            if 0.0 < j < span:
+                self.joins[j] = staging.advanced(j)
+        self._approach: dict = {}
         self._legs: dict = {}      # sampled legs, shared by candidates with a common prefix
+
+    def approach(self, join: float):
+        if join not in self._approach:
+            sc = self.cfg.search
+            self._approach[join] = sample_curve(self.spaces["rs"], self.joins[join], self._dock,
+                                                sc.sample_step_m, sc.turning_radius_m)
+        return self._approach[join]
 
     def _push(self, key, exact, legs, source, path):
         self._n += 1
         heapq.heappush(self.heap, (key, not exact, self._n, legs, source, path))
 
-    def add(self, legs, source: str, with_approach: bool = True):
+    def add(self, legs, source: str, join: float | None = 0.0):
+        """`legs`, then the straight final approach from its join point `join` (None: no approach)."""
         sp = self.spaces
         bound = sum(sp[k].distance(se2(sp[k], a), se2(sp[k], b)) for k, a, b in legs)
         self.considered += 1
-        self._push(bound + (self._approach_len if with_approach else 0.0), False, (legs, with_approach), source, None)
+        tail = self.approach(join)[1][-1] if join is not None else 0.0
+        self._push(bound + tail, False, (tuple(legs), join), source, None)
 
     def add_goal_variants(self, prefix, frm: Pose2D, staging: Pose2D, source: str):
-        """`prefix` legs, then from `frm` to the staging pose directly or through a run-up point behind it,
-        by Reeds-Shepp or forward-only Dubins curves."""
+        """`prefix` legs, then from `frm` to the staging pose directly, through a run-up point behind it, or
+        onto the approach line past it, by Reeds-Shepp or forward-only Dubins curves."""
         for kind in self.spaces:
             name = f"{source}-{kind}" if source == "direct" else f"{source}+{kind}"
-            self.add(prefix + [(kind, frm, staging)], name)
+            for join, goal in self.joins.items():
+                self.add(prefix + [(kind, frm, goal)], name if join == 0.0 else f"{name}-join", join)
             for e in self.cfg.search.staging_extensions_m:
                 if e > 0:
                     run_up = staging.advanced(-e)
                     self.add(prefix + [(kind, frm, run_up), ("rs", run_up, staging)], name)
 
-    def _sample(self, legs, with_approach, source) -> Path:
+    def _sample(self, legs, join, source) -> Path:
         step = self.cfg.search.sample_step_m
         segs = []
         for k, a, b in legs:
@@ -118,18 +136,18 @@ class _Candidates:
             if key not in self._legs:
                 self._legs[key] = sample_curve(self.spaces[k], a, b, step, self.cfg.search.turning_radius_m)
             segs.append(self._legs[key])
-        if with_approach:
-            return assemble(segs + [self.approach], len(segs), source)
+        if join is not None:
+            return assemble(segs + [self.approach(join)], len(segs), source)
         return assemble(segs, 0, source)
 
     def timed_best(self, v0_mps: float):
         """(cost, path, trajectory) of the cheapest candidate whose path and trajectory are free, or None."""
         c = self.cfg.cost
         while self.heap:
-            key, lazy, _, (legs, with_app), source, path = heapq.heappop(self.heap)
+            key, lazy, _, (legs, join), source, path = heapq.heappop(self.heap)
             if lazy:
-                path = self._sample(legs, with_app, source)
-                self._push(path.cost(c.reverse_weight, c.cusp_penalty_m), True, (legs, with_app), source, path)
+                path = self._sample(legs, join, source)
+                self._push(path.cost(c.reverse_weight, c.cusp_penalty_m), True, (legs, join), source, path)
                 continue
             if _any_bad(self.validity, path.poses):
                 continue
@@ -169,9 +187,9 @@ def plan_docking(validity, start: Pose2D, dock: Pose2D, staging: Pose2D,
     _check_query(validity, start, dock, staging, assemble([approach_seg], 0, "approach"))
     t1 = time.perf_counter()
     timings["checks"] = (t1 - t_start) * 1e3
-    cands = _Candidates(cfg, validity, spaces, approach_seg)
+    cands = _Candidates(cfg, validity, spaces, staging, dock)
     if _on_approach(start, staging, dock, cfg):
-        cands.add([("rs", start, dock)], "direct-approach", with_approach=False)
+        cands.add([("rs", start, dock)], "direct-approach", join=None)
     elif sc.direct_first:
         cands.add_goal_variants([], start, staging, "direct")
     found = cands.timed_best(v0_mps)

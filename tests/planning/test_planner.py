@@ -39,13 +39,38 @@ def _assert_plan_sound(plan, validity, grid, dock):
     (Pose2D(6.0, 2.0, 2.0), Pose2D(2.5, 6.0, -1.0)),
 ])
 def test_free_space_path_is_the_optimal_reeds_shepp_curve(start, staging):
-    cfg = dataclasses.replace(CFG, cost=dataclasses.replace(CFG.cost, reverse_weight=0.0, cusp_penalty_m=0.0))
+    cfg = dataclasses.replace(CFG, cost=dataclasses.replace(CFG.cost, reverse_weight=0.0, cusp_penalty_m=0.0),
+                              search=dataclasses.replace(CFG.search, approach_joins_m=()))
     dock = staging.advanced(CHAIR.staging_distance_m)
     plan = plan_docking(FREE, start, dock, staging, cfg)
     to_staging = plan.path.s_m[plan.path.approach_index]
     optimal = _rs_distance(start, staging)
     assert to_staging <= optimal * 1.01 + 1e-9
     assert plan.path.length_m == pytest.approx(to_staging + CHAIR.staging_distance_m)
+
+
+@pytest.mark.parametrize("start, staging", [
+    (Pose2D(2.0, 2.0, 0.0), Pose2D(5.0, 4.0, math.pi / 2)),
+    (Pose2D(3.0, 3.0, 0.0), Pose2D(3.0, 4.0, 0.0)),              # sideways shift
+    (Pose2D(4.0, 3.0, math.pi / 2), Pose2D(4.3, 3.6, math.pi / 2)),  # close, a little to the side
+])
+def test_a_path_may_join_the_approach_past_the_staging_pose(start, staging):
+    """With join points, the path is the shortest over joining at the staging pose or at each join point,
+    and its final approach is the straight line from where it joins."""
+    joins = (0.2, 0.4)
+    cfg = dataclasses.replace(CFG, cost=dataclasses.replace(CFG.cost, reverse_weight=0.0, cusp_penalty_m=0.0),
+                              search=dataclasses.replace(CFG.search, approach_joins_m=joins))
+    span = CHAIR.staging_distance_m
+    dock = staging.advanced(span)
+    plan = plan_docking(FREE, start, dock, staging, cfg)
+    options = {0.0: _rs_distance(start, staging) + span}
+    options.update({j: _rs_distance(start, staging.advanced(j)) + span - j for j in joins})
+    assert plan.path.length_m <= min(options.values()) * 1.01 + 1e-9
+    a = plan.path.poses[plan.path.approach_index]
+    rel = Pose2D(*a).relative_to(staging)
+    assert min(abs(rel.x_m - j) for j in options) < 1e-6 and abs(rel.y_m) < 1e-6
+    tail = plan.path.poses[plan.path.approach_index:]
+    assert np.allclose(tail[:, 2], staging.yaw_rad, atol=1e-6)      # straight on toward the dock
 
 
 def test_free_space_search_alone_is_near_optimal():
