@@ -6,7 +6,14 @@ baseline, the user drives alone.
 The episode reuses the docking episode's perception, map and planner (assist/episode.py); what it
 adds is the joystick loop: at each control tick the user's command updates the belief, a new
 commitment gets a plan, the robot's command is the tracking law toward that plan, and the blend
-decides what the wheels get. The user always has the last word.
+decides what the wheels get. The user always has the last word. Besides:
+- perceived locations out of the camera's view are remembered (assist/location_memory.py), so a
+  seat the chair turned away from stays in the belief;
+- the plan is kept while the chair stays near it (planning/replan.py) and redone otherwise;
+- with assistance, the blended command passes the safety filter (assist/safety_filter.py): the
+  user's share never drives the chair into what the map holds. The baseline has no filter;
+- the episode ends when the user is done (UserPolicy.finished: a resting intermittent user is
+  not) and the chair has been at rest for a second.
 """
 
 from __future__ import annotations
@@ -23,13 +30,16 @@ from assist.episode import Episode
 from assist.intent import initial_belief
 from assist.intent_config import IntentStageConfig, load_intent_config
 from assist.joystick import VelocityCommand, is_input, normalised, to_velocity
+from assist.location_memory import remember
+from assist.safety_filter import filter_command
 from assist.sensing import nearest, odom_to_world
 from assist.shared_control import BlendState, blend
 from assist.stack import Stack, load_stack
 from assist.truth_match import seat_for
-from assist.users import SteeringUserSpec, make_user, resolve_target
+from assist.users import make_user
 from common.geometry import Pose2D, angle_diff
 from planning.errors import PlanningError
+from planning.replan import replan
 from sim.oracle import ground_truth
 from sim.world import World
 
@@ -38,27 +48,40 @@ from sim.world import World
 class SharedResult:
     outcome: str                      # docked, stopped (the user let go short of a dock), no_location, timeout
     assisted: bool
-    success: bool                     # docked within the pose tolerance of a true seat, no collision
-    intended_seat: str | None
+    success: bool                     # docked at the intended seat (any seat for a user with no target), no collision
+    intended_seat: str | None         # the seat the user heads for at the end (after any change of mind)
     final_seat: str | None            # the true seat the chair ended at (or aimed for)
     inferred_correct: bool | None     # the last commitment was the intended location
-    time_to_correct_commit_s: float | None   # from the user's first input
-    wrong_commitments: int
+    time_to_correct_commit_s: float | None   # from the user's first input to a commitment to the seat then intended
+    wrong_commitments: int            # commitments to a seat other than the one intended at that moment
     commitments: int
     lateral_error_m: float | None
     heading_error_deg: float | None
     collisions: tuple = ()
+    longitudinal_error_m: float | None = None   # along the approach, + past the dock pose
     input_effort: float = 0.0         # integral of the normalised stick deflection (s)
     input_time_s: float = 0.0         # time with the stick out of its dead zone
     duration_s: float = 0.0
     wall_s: float = 0.0
-    belief_trace: tuple = field(default=(), repr=False)   # (t, committed index, posterior...)
-    labels: tuple = ()                # seat of each candidate index
+    # A change of mind (the last one, when the user changes it): when it happened (sim time), and how
+    # long after it the belief's top and the commitment were the new seat (None: never).
+    change_at_s: float | None = None
+    change_top_after_s: float | None = None
+    change_commit_after_s: float | None = None
+    plans: int = 0                    # plans made (new commitments and replans)
+    limited_s: float = 0.0            # time the safety filter slowed or stopped the blended command
+    # (t, committed seat, top seat, ((seat, posterior), ...)) every 0.1 s; a location on no true seat
+    # is labelled "none@x,y".
+    belief_trace: tuple = field(default=(), repr=False)
+    intended_trace: tuple = field(default=(), repr=False)   # (t, seat) at each change of the intended seat
+    labels: tuple = ()                # seat of each location perceived at the start
 
     def to_dict(self) -> dict:
         d = {k: getattr(self, k) for k in self.__dataclass_fields__}
         d["collisions"] = [c.to_dict() for c in self.collisions]
-        d["belief_trace"] = [list(r) for r in self.belief_trace]
+        d["belief_trace"] = [{"t_s": t, "committed": c, "top": top, "posterior": dict(ps)}
+                             for t, c, top, ps in self.belief_trace]
+        d["intended_trace"] = [list(r) for r in self.intended_trace]
         return d
 
 
@@ -67,6 +90,27 @@ def _progress_index(traj, pose: Pose2D, k0: int, window: int = 60) -> int:
     hi = min(len(traj.t_s), k0 + window)
     d = np.hypot(traj.x_m[k0:hi] - pose.x_m, traj.y_m[k0:hi] - pose.y_m)
     return k0 + int(np.argmin(d))
+
+
+class _Labeller:
+    """The true seat (id) each perceived location stands for, cached per location object."""
+
+    def __init__(self, truth, chair):
+        self.truth, self.chair, self._cache = truth, chair, {}
+
+    def __call__(self, location: Pose2D, o2w: Pose2D) -> str:
+        key = id(location)
+        hit = self._cache.get(key)
+        if hit is None or hit[0] is not location:
+            w = o2w.compose(location)
+            ref = seat_for(self.truth, w, self.chair)
+            hit = (location, ref.seat_id if ref is not None and ref.seat_id else f"none@{w.x_m:.2f},{w.y_m:.2f}")
+            self._cache[key] = hit
+        return hit[1]
+
+
+def _first_at(trace, t0: float, pick, seat: str) -> float | None:
+    return next((t - t0 for t, *row in trace if t >= t0 and pick(row) == seat), None)
 
 
 def run_shared_episode(scene, user_spec, *, view: str | None = None, start: Pose2D | None = None, seed: int = 0,
@@ -80,25 +124,26 @@ def run_shared_episode(scene, user_spec, *, view: str | None = None, start: Pose
     root = np.random.default_rng(seed)
     rng_sense, rng_user = root.spawn(2)
     t_wall = time.perf_counter()
+    label = _Labeller(truth, stack.chair)
     with World(scene, stack.chair, stack.camera, start=pose0, time_step_s=stack.episode.sim_time_step_s) as world:
         ep = Episode(world, stack, truth, rng_sense, progress=progress)
         drv, cfg = ep.driver, stack.episode
-        free = tuple(c for c in ep._perceive(full=True) if c.status == "free")
+        free = usable_locations(ep._perceive(full=True))
         o2w = odom_to_world(world.odometry(), world.true_pose())
-        labels = tuple((seat_for(truth, o2w.compose(c.location), stack.chair) or _NoSeat).seat_id for c in free)
+        labels = tuple(label(c.location, o2w) for c in free)
         if not free:
             return SharedResult("no_location", assisted, False, None, None, None, None, 0, 0, None, None,
                                 duration_s=world.sim_time_s, wall_s=time.perf_counter() - t_wall)
-        intended = None
-        if isinstance(user_spec, SteeringUserSpec):
-            intended = labels[resolve_target(user_spec.target, free)]
         user = make_user(user_spec)
+        shared_planner = dataclasses.replace(stack.planner, replan=dataclasses.replace(
+            stack.planner.replan, tracking_tolerance_m=SHARED_TRACKING_TOLERANCE_M))
         belief = initial_belief(free, intent.belief, intent.joystick)
         state = BlendState(sc_cfg)
         plan, plan_serial, k, plan_cand = None, None, 0, None
         first_input = correct_at = None
-        commits, wrong, last_commit = 0, 0, None
-        effort = active_s = 0.0
+        commits, wrong, last_commit, n_plans = 0, 0, None, 0
+        intended, intended_trace, intended_spec = None, [], None
+        effort = active_s = limited_s = 0.0
         trace = []
         next_look = 1.0 / cfg.monitor_hz
         outcome, still_s = "timeout", 0.0
@@ -106,33 +151,47 @@ def run_shared_episode(scene, user_spec, *, view: str | None = None, start: Pose
         while world.sim_time_s < timeout_s:
             t = world.sim_time_s
             pose = world.odometry()
+            o2w = odom_to_world(pose, world.true_pose())
             fresh, look = None, False
             if t >= next_look:
                 look = True
                 next_look += 1.0 / cfg.monitor_hz
-                seen = tuple(c for c in ep._perceive(full=False) if c.status == "free")
-                if seen:
-                    fresh = free = seen
+                seen = usable_locations(ep._perceive(full=False))
+                fresh = free = remember(free, seen, pose, stack.camera, stack.perception.min_height_m,
+                                        stack.perception.box_width_m, math.radians(intent.belief.match_heading_deg))
             sample = user.command(t, pose, free, rng_user)
+            # The intended seat is where the user's target first resolves, and again after each change of
+            # mind; in between the user follows that place from frame to frame.
+            goal = getattr(user, "goal", None)
+            want = getattr(user, "goal_spec", None)
+            if goal is not None and want != intended_spec:
+                intended_spec, intended = want, label(goal.location, o2w)
+                intended_trace.append((round(t, 3), intended))
             if is_input(sample, intent.joystick):
                 first_input = t if first_input is None else first_input
                 active_s += dt
                 effort += float(np.linalg.norm(normalised(to_velocity(sample, intent.joystick), intent.joystick))) * dt
             belief = belief.update(pose, sample, dt, fresh)
             tgt = belief.committed_target
-            # The user may drive off the plan at will: it is redone from where the chair is at
-            # every look (2 Hz; a plan costs a few ms) and at every new commitment.
-            if assisted and plan_cand is not None and look and tgt is not None and belief.commit_serial == plan_serial:
+            # The user may drive off the plan at will. At every look the plan is kept while the chair
+            # stays within the planner's tracking tolerance of it and the location has not moved
+            # (planning/replan.py); otherwise it is redone from where the chair is. Replanning at
+            # every look instead switched between near-equal forward and reverse manoeuvres.
+            if plan_cand is not None and look:
+                plan_cand = nearest(free, plan_cand.location, 0.3, math.radians(20)) or plan_cand
+            if assisted and plan is not None and look and tgt is not None and belief.commit_serial == plan_serial:
+                cand = plan_cand
                 try:
-                    plan, k = ep._plan(nearest(free, plan_cand.location, 0.3, math.radians(20)) or plan_cand,
-                                       v0=drv.last_cmd[0]), 0
+                    r = replan(ep.s.validity, plan, pose, float(plan.trajectory.t_s[k]), shared_planner,
+                               dock=cand.dock_pose, staging=cand.staging_pose, v_mps=drv.last_cmd[0])
+                    if not r.kept:
+                        plan, plan_cand, k, n_plans = r.plan, cand, 0, n_plans + 1
                 except PlanningError:
                     pass
             if tgt is not None and belief.commit_serial != plan_serial:
                 plan_serial = belief.commit_serial
                 cand = nearest(free, tgt.location, 0.3, math.radians(20))
-                seat = (seat_for(truth, odom_to_world(pose, world.true_pose()).compose(tgt.location), stack.chair)
-                        or _NoSeat).seat_id
+                seat = label(tgt.location, o2w)
                 commits += 1
                 wrong += int(intended is not None and seat != intended)
                 last_commit = seat
@@ -142,6 +201,7 @@ def run_shared_episode(scene, user_spec, *, view: str | None = None, start: Pose
                 if assisted and cand is not None:
                     try:
                         plan = ep._plan(cand, v0=drv.last_cmd[0])
+                        n_plans += 1
                     except PlanningError as e:
                         ep._enter("plan_failed", str(e))
             u_robot = None
@@ -152,37 +212,61 @@ def run_shared_episode(scene, user_spec, *, view: str | None = None, start: Pose
                 u_robot = VelocityCommand(*kanayama(pose, Reference(s.x_m, s.y_m, s.yaw_rad, s.v_mps, s.omega_radps),
                                                     stack.controller))
             u, state = blend(sample, u_robot, belief, state)
+            if assisted:
+                u, limited = filter_command(u, pose, ep.s.validity, cfg.brake_decel_mps2, 1.0 / cfg.monitor_hz)
+                limited_s += dt if limited else 0.0
             drv._apply(u.v_mps, u.omega_radps, state.phase)
             if len(trace) == 0 or t - trace[-1][0] >= 0.1 - 1e-9:
-                trace.append((round(t, 3), belief.committed, *np.round(belief.posterior, 4).tolist()))
-            # The episode ends when the chair has been at rest for a second after moving: docked
-            # if it stands at a dock pose, otherwise the user stopped short.
+                names = [label(g.location, o2w) for g in belief.targets]
+                post = belief.posterior
+                trace.append((round(t, 3), names[belief.committed] if belief.committed is not None else None,
+                              names[int(np.argmax(post))] if len(post) else None,
+                              tuple((n, round(float(q), 4)) for n, q in zip(names, post))))
+            # The episode ends when the user is done and the chair has been at rest for a second:
+            # docked if it stands at a dock pose, otherwise the user stopped short.
             moving = abs(u.v_mps) > 1e-3 or abs(u.omega_radps) > 1e-3
             still_s = 0.0 if moving else still_s + dt
-            if first_input is not None and still_s >= 1.0 and t - first_input > 2.0:
+            if still_s >= 1.0 and t >= 2.0 and user.finished(t):
                 outcome = "stopped"
                 break
         final_true = world.true_pose()
         aim = plan_cand.location if (assisted and plan_cand is not None) else None
-        if aim is None and intended is not None:
-            aim = free[resolve_target(user_spec.target, free)].location
-        lat = head = None
+        if aim is None and getattr(user, "goal", None) is not None:
+            aim = user.goal.location
+        lat = head = lon = None
         final_seat = None
         if aim is not None:
             ref = seat_for(truth, odom_to_world(world.odometry(), final_true).compose(aim), stack.chair)
             if ref is not None:
                 final_seat = ref.seat_id
                 rel = final_true.relative_to(ref.dock)
-                lat, head = rel.y_m, math.degrees(angle_diff(final_true.yaw_rad, ref.dock.yaw_rad))
-                if outcome == "stopped" and abs(lat) <= cfg.docked_position_tol_m * 2 and abs(rel.x_m) <= 0.05 \
-                        and abs(head) <= cfg.docked_heading_tol_deg * 2:
+                lat, lon, head = rel.y_m, rel.x_m, math.degrees(angle_diff(final_true.yaw_rad, ref.dock.yaw_rad))
+                # Docked: stopped square on the seat's approach line (the loop's docking tolerance) and
+                # no deeper than the paper's box, which perception checked free under the edge.
+                deepest = stack.perception.box_depth_m - stack.chair.dock_insertion_m
+                if outcome == "stopped" and abs(lat) <= cfg.docked_position_tol_m and -0.05 <= lon <= deepest \
+                        and abs(head) <= cfg.docked_heading_tol_deg:
                     outcome = "docked"
-        ok = outcome == "docked" and not ep.track.contacts and lat is not None and abs(lat) <= 0.03 and abs(head) <= 2.0
+        ok = outcome == "docked" and not ep.track.contacts and (intended is None or final_seat == intended)
+        change_at = top_after = commit_after = None
+        if len(intended_trace) > 1:
+            change_at, new_seat = intended_trace[-1]
+            top_after = _first_at(trace, change_at, lambda row: row[1], new_seat)
+            commit_after = _first_at(trace, change_at, lambda row: row[0], new_seat)
         return SharedResult(outcome, assisted, ok, intended, final_seat,
                             None if intended is None or last_commit is None else last_commit == intended,
-                            correct_at, wrong, commits, lat, head, tuple(ep.track.contacts), effort, active_s,
-                            world.sim_time_s, time.perf_counter() - t_wall, tuple(trace), labels)
+                            correct_at, wrong, commits, lat, head, tuple(ep.track.contacts), lon, effort, active_s,
+                            world.sim_time_s, time.perf_counter() - t_wall, change_at, top_after, commit_after,
+                            n_plans, limited_s, tuple(trace), tuple(intended_trace), labels)
 
 
-class _NoSeat:
-    seat_id = None
+# The user's share of every command pulls the chair off its plan; a fresh plan from each such pose
+# may choose another manoeuvre (a back-out where the last one drove in), and re-planning at the
+# planner's own 0.10 m made the chair shuttle. Kanayama tracking of the nearest point of the plan
+# takes such offsets back; a new plan is made beyond this.
+SHARED_TRACKING_TOLERANCE_M = 0.25
+
+
+def usable_locations(candidates) -> tuple:
+    """The locations a user may be helped to: seen free, with clear floor space in front."""
+    return tuple(c for c in candidates if c.status == "free" and c.floor_clear is not False)

@@ -96,6 +96,12 @@ class SteeringUserSpec:
     slow_down_m: float = param(1.0, ge=0.0, doc="distance to go below which forward tapers")
     min_forward: float = param(0.25, ge=0.0, le=1.0, doc="forward deflection at the end of the taper")
     stop_distance_m: float = param(0.2, ge=0.0, doc="releases the stick this close to the docking location")
+    retries: int = param(0, ge=0, le=20, doc="times the user backs out and tries again when they stop misaligned")
+    accept_lateral_m: float = param(0.03, ge=0.0, le=1.0, doc="offset from the approach line the user accepts")
+    accept_heading_deg: float = param(2.0, ge=0.0, le=90.0, doc="heading error from the approach line the user accepts")
+    back_off_m: float = param(0.6, gt=0.0, le=3.0, doc="how far the user backs out straight before trying again")
+    back_speed: float = param(0.5, gt=0.0, le=1.0, doc="reverse deflection while backing out")
+    stall_s: float = param(1.5, gt=0.0, le=30.0, doc="pushing this long without the chair moving 2 cm, the user stops")
     reaction_delay_s: float = param(0.3, ge=0.0, le=5.0)
     noise_std: float = param(0.0, ge=0.0, le=1.0, doc="Gaussian noise on each axis, per sample")
     duty: float = param(1.0, ge=0.0, le=1.0, doc="fraction of the time the user gives input")
@@ -126,6 +132,10 @@ _KINDS = {"segments": SegmentsUserSpec, "steer": SteeringUserSpec, "none": NoInp
 class UserPolicy(Protocol):
     def command(self, t_s: float, pose: Pose2D, candidates: Sequence[DockingTarget],
                 rng: np.random.Generator) -> JoystickSample: ...
+
+    def finished(self, t_s: float) -> bool:
+        """Has the user done all they mean to do (a simulation may end once the chair is at rest)?"""
+        ...
 
 
 def user_from_dict(data, source: str = "<dict>") -> UserSpec:
@@ -179,6 +189,9 @@ class NoInputUser:
     def command(self, t_s, pose, candidates, rng) -> JoystickSample:
         return JoystickSample(t_s, 0.0, 0.0)
 
+    def finished(self, t_s: float) -> bool:
+        return True
+
 
 class SegmentsUser:
     def __init__(self, spec: SegmentsUserSpec):
@@ -191,6 +204,9 @@ class SegmentsUser:
             s = self.spec.segments[i]
             return JoystickSample(t_s, s.forward, s.turn)
         return JoystickSample(t_s, 0.0, 0.0)
+
+    def finished(self, t_s: float) -> bool:
+        return t_s >= self.spec.segments[-1].t1_s
 
 
 def resolve_target(spec: TargetSpec, candidates: Sequence[DockingTarget]) -> int:
@@ -223,6 +239,16 @@ class SteeringUser:
         self._on: bool | None = None
         self._next_toggle_s = math.inf
         self._phase: np.ndarray | None = None
+        self._retries_left = spec.retries
+        self._backing_from: Pose2D | None = None   # where the current back-out started
+        self._arrived_at: Pose2D | None = None     # where the user last stopped (None: on the way)
+        self._stall: tuple[float, Pose2D] | None = None   # (since, where) while pushing without moving
+        self._done = False                         # stopped at the goal for good (until a change of mind)
+
+    @property
+    def attempts(self) -> int:
+        """Approaches begun so far (1 + back-outs)."""
+        return 1 + self.spec.retries - self._retries_left
 
     def target_spec(self, t_s: float) -> TargetSpec:
         spec = self.spec.target
@@ -236,16 +262,27 @@ class SteeringUser:
         """The location the user is heading for, as last perceived."""
         return self._goal
 
+    @property
+    def goal_spec(self) -> TargetSpec | None:
+        """The target `goal` was resolved from (lags `target_spec` until a changed target is seen)."""
+        return self._goal_spec
+
     def _track(self, t_s: float, candidates: Sequence[DockingTarget]) -> Target | None:
         spec = self.target_spec(t_s)
-        if spec != self._goal_spec:
-            self._goal, self._goal_spec = None, spec
         if not candidates:
             return self._goal
         targets = build_targets(candidates, _EDGES.edge_half_extent_m, _EDGES.match_distance_m,
                                 math.radians(_EDGES.match_heading_deg))
-        if self._goal is None:
-            self._goal = targets[resolve_target(spec, candidates)]
+        if spec != self._goal_spec:
+            k = resolve_target(spec, candidates)
+            # A place named by a point is the user's own: until perception lists a location there,
+            # they keep heading where they were (or wait, at the start) rather than take another.
+            if spec.near_xy_m is not None and float(np.hypot(*(targets[k].location.xy - np.asarray(spec.near_xy_m)))) \
+                    > self.spec.track_distance_m:
+                return self._goal
+            if self._goal_spec is not None:         # a change of mind: a new approach
+                self._done, self._arrived_at, self._backing_from = False, None, None
+            self._goal, self._goal_spec = targets[k], spec
         else:
             m = match_targets([self._goal], targets, self.spec.track_distance_m, math.radians(self.spec.track_heading_deg))
             hit = [j for j, i in enumerate(m) if i is not None]
@@ -264,6 +301,54 @@ class SteeringUser:
         taper = 1.0 if s.slow_down_m <= 0 else min(1.0, dist / s.slow_down_m)
         forward = align * (s.min_forward + (s.cruise - s.min_forward) * taper)
         return float(np.clip(forward, -1.0, 1.0)), turn
+
+    def finished(self, t_s: float) -> bool:
+        """Stopped at the target for good: arrived, not backing out, no change of mind to come.
+        (A pause of an intermittent user is not the end.)"""
+        later = any(ch.at_s > t_s for ch in self.spec.changes)
+        return self._done and not later
+
+    def aligned(self, pose: Pose2D, goal: Target) -> bool:
+        """Would the user accept stopping here: on the approach line and square to the edge?"""
+        rel = pose.relative_to(goal.location)
+        return (abs(rel.y_m) <= self.spec.accept_lateral_m
+                and abs(math.degrees(rel.yaw_rad)) <= self.spec.accept_heading_deg)
+
+    def _stalled(self, t_s: float, pose: Pose2D) -> bool:
+        """Has the user pushed for `stall_s` without the chair moving 2 cm (against the table, or
+        held by the assistance's safety filter)? A user then lets go, as at the target."""
+        if self._stall is not None:
+            p = self._stall[1]
+            moved = math.hypot(pose.x_m - p.x_m, pose.y_m - p.y_m) > 0.02 or \
+                abs(math.remainder(pose.yaw_rad - p.yaw_rad, 2 * math.pi)) > math.radians(3.0)
+        if self._stall is None or moved:
+            self._stall = (t_s, pose)
+            return False
+        return t_s - self._stall[0] >= self.spec.stall_s
+
+    def _decide(self, t_s: float, pose: Pose2D, goal: Target, pushing: bool = True) -> tuple[float, float]:
+        """The clean command with the user's own corrections: a user who stops misaligned backs out
+        straight by `back_off_m` and steers in again, at most `retries` times."""
+        s = self.spec
+        if self._backing_from is not None:
+            if math.hypot(pose.x_m - self._backing_from.x_m, pose.y_m - self._backing_from.y_m) < s.back_off_m:
+                return -s.back_speed, 0.0
+            self._backing_from = None
+        if self._done:
+            return 0.0, 0.0
+        clean = self.steer(pose, goal)
+        if not pushing:                          # resting: the chair stands still, and that is no stall
+            self._stall = None
+        if clean != (0.0, 0.0) and not (pushing and self._stalled(t_s, pose)):
+            self._arrived_at = None
+            return clean
+        self._arrived_at, self._stall = pose, None
+        if self._retries_left > 0 and not self.aligned(pose, goal):
+            self._retries_left -= 1
+            self._backing_from = pose
+            return -s.back_speed, 0.0
+        self._done = True
+        return 0.0, 0.0
 
     def _gate(self, t_s: float, rng: np.random.Generator) -> bool:
         s = self.spec
@@ -290,13 +375,14 @@ class SteeringUser:
         s = self.spec
         if self._phase is None and s.tremor_amplitude > 0:
             self._phase = rng.uniform(0.0, 2 * math.pi, 2)
+        on = self._gate(t_s, rng)
         goal = self._track(t_s, candidates)
-        clean = self.steer(pose, goal) if goal is not None else (0.0, 0.0)
+        clean = self._decide(t_s, pose, goal, on) if goal is not None else (0.0, 0.0)
         # Reaction delay: act now on what was decided reaction_delay_s ago.
         self._delay.append((t_s, *clean))
         while self._delay and self._delay[0][0] <= t_s - s.reaction_delay_s + 1e-9:
             self._held = self._delay.popleft()[1:]
-        if not self._gate(t_s, rng) or self._held == (0.0, 0.0):
+        if not on or self._held == (0.0, 0.0):
             return JoystickSample(t_s, 0.0, 0.0)
         u = np.array(self._held, dtype=float)
         if s.noise_std > 0:

@@ -5,6 +5,11 @@ its depth camera (or takes the exact seats with --perception oracle), chooses a 
 (the nearest free one, or the oracle seat --to INDEX), plans, drives there re-perceiving on the
 way, and docks. A progress line per state goes to stderr; the result is a short summary on stdout
 or one JSON document (--json). --png draws the episode, --gif animates it.
+
+With --user NAME|FILE a scripted user (config/users/, docs/users.md) drives with the joystick
+instead: intent inference works out which perceived location they head for and shared control
+blends the planner's command in (assist/shared_episode.py); --unassisted lets the user drive
+alone. --to INDEX then aims a steering user at that oracle seat; --png draws the belief over time.
 Exit status: 0 docked without touching anything, 1 any other outcome, 2 bad input.
 """
 
@@ -19,7 +24,7 @@ from common.errors import InputError
 
 def register(sub):
     p = sub.add_parser("episode", help="run one closed-loop docking episode in simulation",
-                       description=__doc__.split("\n\n")[1].replace("\n", " "))
+                       description=" ".join(__doc__.split("\n\n")[1:]).replace("\n", " "))
     p.add_argument("--scene", required=True, metavar="NAME|PATH", help="a shipped scene name or a scene YAML file")
     p.add_argument("--view", metavar="V", help="start at the scene's viewpoint V (default: its wheelchair_start)")
     p.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the sensor noise and of perception (default 0)")
@@ -32,6 +37,9 @@ def register(sub):
     p.add_argument("--png", metavar="FILE", help="draw the episode: top-down view, speed and phases, error to the dock")
     p.add_argument("--gif", metavar="FILE", help="write an animated top-down GIF of the episode")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    p.add_argument("--user", metavar="NAME|FILE", help="a scripted joystick user (config/users/NAME.yaml or a YAML "
+                   "file) drives, with shared control; --png then draws the belief over time")
+    p.add_argument("--unassisted", action="store_true", help="with --user: the user drives alone (no blending)")
     p.set_defaults(func=run)
 
 
@@ -139,6 +147,8 @@ def run_one(scene_ref: str, view: str | None, seed: int, perception: str | None,
 
 
 def run(args) -> int:
+    if args.user is not None or args.unassisted:
+        return run_user(args)
     check_outputs(args.png, args.gif)
     result, scene, truth, stack, where, perception = run_one(args.scene, args.view, args.seed, args.perception,
                                                              args.to, args.quiet)
@@ -153,3 +163,87 @@ def run(args) -> int:
     else:
         print("\n".join(summary_lines(result, scene, where, perception, args.seed)))
     return 0 if result.success else 1
+
+
+# ----------------------------------------------------------------------------- --user: shared control
+def check_user_options(args) -> None:
+    """Refuse option mixes the shared-control episode does not run, before any work."""
+    if args.user is None:
+        raise InputError("--unassisted needs --user NAME|FILE: it names the scripted user who drives alone")
+    if args.perception == "oracle":
+        raise InputError("--perception oracle cannot go with --user: the shared-control episode runs perception in "
+                         "the loop (the belief is over perceived locations); drop --perception")
+    if args.gif is not None:
+        raise InputError("--gif cannot go with --user: the animation draws the autonomous episode; use --png for the "
+                         "belief over time")
+
+
+def aim_user(spec, seat):
+    """A steering user aimed at the oracle seat `seat` (--to); other kinds have no target."""
+    import dataclasses
+
+    from assist.users import SteeringUserSpec, TargetSpec
+    if not isinstance(spec, SteeringUserSpec):
+        raise InputError(f"--to with --user: a {spec.kind!r} user has no target to aim; --to needs a `kind: steer` user")
+    return dataclasses.replace(spec, target=TargetSpec(near_xy_m=(seat.location.x_m, seat.location.y_m)))
+
+
+def user_summary_lines(r, scene, where: str, user: str, seed: int) -> list[str]:
+    cm = "n/a" if r.lateral_error_m is None else f"{r.lateral_error_m * 100:+.1f} cm"
+    deg = "n/a" if r.heading_error_deg is None else f"{r.heading_error_deg:+.1f} deg"
+    ok = {True: "yes", False: "NO", None: "no commitment"}[r.inferred_correct]
+    t = "never" if r.time_to_correct_commit_s is None else f"{r.time_to_correct_commit_s:.1f} s after the first input"
+    lines = [f"{scene.name}, {where}, user {user}, {'assisted' if r.assisted else 'unassisted'}, seed {seed}",
+             f"  outcome      {r.outcome} ({'success' if r.success else 'not docked within 3 cm / 2 deg without contact'})",
+             f"  seats        intended {r.intended_seat or 'none'}, final {r.final_seat or 'none'}",
+             f"  intent       inferred correctly: {ok}; correct commitment {t}; {r.commitments} commitment(s), "
+             f"{r.wrong_commitments} wrong",
+             f"  input        effort {r.input_effort:.2f} (integral of stick deflection, s), {r.input_time_s:.1f} s out of "
+             f"the dead zone",
+             f"  final error  lateral {cm}, heading {deg}  (true pose vs the final seat's exact dock pose)"]
+    if r.change_at_s is not None:
+        f = lambda v: "never" if v is None else f"{v:.1f} s"  # noqa: E731
+        lines.append(f"  change       of mind at {r.change_at_s:.1f} s: belief's top followed after {f(r.change_top_after_s)}, "
+                     f"commitment after {f(r.change_commit_after_s)}")
+    if r.collisions:
+        hits = sorted({f"{c.chair_part} with {c.other_owner} {c.other_part}" for c in r.collisions})
+        lines.append(f"  collisions   {len(r.collisions)}: " + "; ".join(hits[:4]) + (" ..." if len(hits) > 4 else ""))
+    else:
+        lines.append("  collisions   none")
+    lines.append(f"  time         {r.duration_s:.1f} s simulated, {r.wall_s:.1f} s wall; {r.plans} plan(s)")
+    return lines
+
+
+def run_user(args) -> int:
+    from assist.draw_belief import draw_belief
+    from assist.shared_episode import run_shared_episode
+    from assist.stack import load_stack
+    from assist.users import load_user
+    from sim.oracle import ground_truth
+    from sim.scene import load_scene
+
+    check_user_options(args)
+    check_outputs(args.png, None)
+    check_seed(args.seed)
+    spec = load_user(args.user)  # ConfigError (file: field: problem) for an unknown name or a bad file
+    scene = load_scene(args.scene)
+    where, pose = start_of(scene, args.view)
+    stack = load_stack()
+    target = None
+    if args.to is not None:
+        target = seat_index(args.to, ground_truth(scene, stack.chair), scene.name)
+        spec = aim_user(spec, target)
+    assisted = not args.unassisted
+    r = run_shared_episode(scene, spec, start=pose, seed=args.seed, assisted=assisted, stack=stack,
+                           progress=None if args.quiet else _say)
+    written = []
+    if args.png:
+        title = f"{scene.name}, {where}, user {args.user}, {'assisted' if assisted else 'unassisted'}, seed {args.seed}"
+        written.append(str(draw_belief(r, args.png, title=title)))
+        _say(f"dockassist episode: wrote {written[-1]}")
+    if args.json:
+        emit_json({"scene": scene.name, "start": where, "seed": args.seed, "user": args.user,
+                   "target_seat": None if target is None else target.id, **r.to_dict(), "files": written})
+    else:
+        print("\n".join(user_summary_lines(r, scene, where, args.user, args.seed)))
+    return 0 if r.success else 1

@@ -5,3 +5,6 @@ target: {index: 0}
 changes:
   - {at_s: 5.0, target: {index: 1}}
 noise_std: 0.05
+# Stopped misaligned (beyond 3 cm or 2 deg of the approach line), the user backs out 0.6 m and
+# tries again, twice at most (modelling choice: a user who means to dock properly, not forever).
+retries: 2

@@ -7,3 +7,6 @@ noise_std: 0.1
 tremor_amplitude: 0.2       # a fifth of full deflection: a clearly visible tremor (modelling choice)
 tremor_frequency_hz: 5.0
 reaction_delay_s: 0.5
+# Stopped misaligned (beyond 3 cm or 2 deg of the approach line), the user backs out 0.6 m and
+# tries again, twice at most (modelling choice: a user who means to dock properly, not forever).
+retries: 2

@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from assist.joystick import JoystickConfig, to_velocity
-from assist.users import (NoInputUserSpec, SegmentsUser, SegmentsUserSpec, SteeringUser, SteeringUserSpec,
+from assist.users import (NoInputUserSpec, Segment, SegmentsUser, SegmentsUserSpec, SteeringUser, SteeringUserSpec,
                           TargetChange, TargetSpec, load_user, make_user, resolve_target, shipped_users,
                           user_from_dict)
 from common.errors import ConfigError, InputError
@@ -154,7 +154,8 @@ def test_duty_cycle_sets_the_share_of_time_with_input():
     for duty in (0.3, 0.7):
         u = SteeringUser(SteeringUserSpec(duty=duty, input_period_s=4.0, reaction_delay_s=0.0))
         rng = np.random.default_rng(11)
-        on = np.mean([u.command(k * DT, Pose2D(0, 0, 0), far, rng).deflection > 0 for k in range(int(400 / DT))])
+        # The pose creeps along so that the user never finds the chair stalled.
+        on = np.mean([u.command(k * DT, Pose2D(0.3 * k * DT, 0, 0), far, rng).deflection > 0 for k in range(int(400 / DT))])
         assert abs(on - duty) < 0.12
 
 
@@ -215,3 +216,66 @@ def test_every_user_field_is_documented():
     for cls in (SegmentsUserSpec, SteeringUserSpec, NoInputUserSpec, Segment, TargetSpec, TargetChange):
         for f in dataclasses.fields(cls):
             assert f"`{f.name}`" in doc or f".{f.name}`" in doc, f"{cls.__name__}.{f.name} is not in docs/users.md"
+
+
+def test_user_stopped_askew_backs_out_and_tries_again():
+    """Arriving 10 deg askew (a start that leaves no room to straighten), the user backs out straight,
+    steers in again, and stops for good once square or out of retries."""
+    c = cand(3.0, 0.0, 0.0, "desk")
+    spec = SteeringUserSpec(retries=2, accept_heading_deg=2.0, accept_lateral_m=0.03, back_off_m=0.6)
+    user = SteeringUser(spec)
+    start = Pose2D(2.55, 0.08, math.radians(-10))       # already within the stop distance, askew
+    run = drive(user, [c], start, 40.0)
+    fwd = np.array([s.forward for s, _ in run])
+    assert (fwd < -0.1).any()                          # it reversed...
+    k_back = int(np.argmax(fwd < -0.1))
+    assert (fwd[k_back:] > 0.1).any()                  # ...then drove in again
+    assert user.attempts >= 2
+    end = run[-1][1]
+    rel = end.relative_to(c.location)
+    assert user.attempts == 3 or (abs(rel.y_m) <= 0.03 and abs(math.degrees(rel.yaw_rad)) <= 2.0)
+    assert run[-1][0].deflection == 0.0
+
+
+def test_user_square_on_arrival_does_not_retry():
+    c = cand(3.0, 0.0, 0.0, "desk")
+    user = SteeringUser(SteeringUserSpec(retries=2))
+    run = drive(user, [c], Pose2D(0.5, 0.0, 0.0), 25.0)
+    assert user.attempts == 1
+    assert min(s.forward for s, _ in run) >= 0.0        # never reversed
+
+
+def test_finished_means_done_for_good():
+    assert make_user(NoInputUserSpec()).finished(0.0)
+    seg = make_user(SegmentsUserSpec(segments=(Segment(0.0, 2.0, forward=0.5),)))
+    assert not seg.finished(1.0) and seg.finished(2.0)
+    # An intermittent steering user resting between bursts is not finished; one at the target is.
+    c = cand(3.0, 0.0, 0.0, "desk")
+    user = SteeringUser(SteeringUserSpec(duty=0.5, input_period_s=2.0))
+    rng = np.random.default_rng(0)
+    pose, rests, t = Pose2D(0.5, 0.0, 0.0), 0, 0.0
+    for k in range(int(40.0 / DT)):
+        t = k * DT
+        s = user.command(t, pose, [c], rng)
+        if s.deflection == 0.0 and not user.finished(t):
+            rests += 1
+        v = to_velocity(s, JC)
+        pose = Pose2D(pose.x_m + v.v_mps * DT * math.cos(pose.yaw_rad),
+                      pose.y_m + v.v_mps * DT * math.sin(pose.yaw_rad), pose.yaw_rad + v.omega_radps * DT)
+    assert rests > 0 and user.finished(t)
+    # A change of mind still to come keeps the user going.
+    later = SteeringUser(SteeringUserSpec(changes=(TargetChange(at_s=100.0, target=TargetSpec(index=0)),)))
+    drive(later, [c], Pose2D(0.5, 0.0, 0.0), 20.0)
+    assert not later.finished(20.0)
+
+
+def test_user_pushing_against_a_chair_that_does_not_move_lets_go():
+    c = cand(3.0, 0.0, 0.0, "desk")
+    user = SteeringUser(SteeringUserSpec(stall_s=1.5, reaction_delay_s=0.0))
+    rng = np.random.default_rng(0)
+    held = Pose2D(1.0, 0.0, 0.0)                     # 2 m short of the goal, held still
+    out = [user.command(k * DT, held, [c], rng) for k in range(int(3.0 / DT))]
+    pushing = [k * DT for k, s in enumerate(out) if s.deflection > 0]
+    assert pushing and pushing[0] < 0.1             # pushes at once...
+    assert 1.4 < pushing[-1] < 1.7                   # ...gives up after stall_s...
+    assert user.finished(3.0)                        # ...and is done (no retries configured)

@@ -1,0 +1,333 @@
+"""`dockassist experiment intent`: simulated steering users of increasing noise drive to a seat in
+every shipped scene, with shared control and alone, in the real PyBullet loop (perception in the
+loop, intent inference, OMPL planner, blend); plus a user who changes their mind on the way.
+
+Design (one start and one target per scene, the same for every user):
+- The start is the scene's viewpoint (in order, then its wheelchair start) from which the first
+  perception frame shows the most distinct true seats: intent only has work to do where there
+  is a choice. The target is a seat of that frame, drawn with a generator seeded from --seed and
+  the scene name; users aim at it with `near_xy_m`, robust to perception's ordering.
+- Each user kind (the LEVELS table) runs assisted and unassisted with the same seed, so both
+  see the same sensor noise and the same joystick noise draws.
+- Change of mind (scenes whose first frame shows at least two seats): `config/users/change_mind.yaml`
+  heads for the target, then for the seat of the frame nearest it. The change instant is tied to
+  the system's own timing: a pilot run of the same user without the change (same seed, assisted)
+  shows when the belief committed to the first seat and when the chair came to rest; the change
+  comes CHANGE_AFTER_COMMIT_S after that commitment (at most halfway to rest), so the system has
+  to undo a commitment while the chair is still on its way (the file's 5 s lies after the end of
+  most approaches). The pilot is not counted.
+Per-episode seeds are derived from --seed, the scene and the user kind.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import sys
+import time
+import zlib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from common.errors import InputError
+
+
+@dataclass(frozen=True)
+class NoiseLevel:
+    name: str
+    base_user: str      # config/users/<base_user>.yaml
+    overrides: tuple    # (field, value) pairs replaced in the base spec
+    doc: str
+
+
+# Users of increasing noise, each a shipped user with a few fields changed. The tremor user keeps
+# its 0.5 s reaction and 5 Hz tremor (config/users/steer_tremor.yaml); "high" also rests between
+# bursts of input as config/users/steer_intermittent.yaml does (mean cycle 4 s), on 70 % of the time.
+LEVELS = (
+    NoiseLevel("steady", "steer_steady", (), "steer_steady: noise 0.05, reaction 0.3 s"),
+    NoiseLevel("moderate", "steer_tremor", (("noise_std", 0.15), ("tremor_amplitude", 0.1)),
+               "steer_tremor with noise 0.15, 5 Hz tremor 0.1, reaction 0.5 s"),
+    NoiseLevel("high", "steer_tremor", (("noise_std", 0.3), ("tremor_amplitude", 0.2), ("duty", 0.7),
+                                        ("input_period_s", 4.0)),
+               "steer_tremor with noise 0.3, 5 Hz tremor 0.2, reaction 0.5 s, input 70 % of the time in bursts"),
+)
+LEVEL_NAMES = tuple(lv.name for lv in LEVELS)
+CHANGE_USER = "change_mind"
+CHANGE_KIND = "change_mind"
+# The change of mind comes this long after the system committed to the first seat: the user has
+# seen the assistance take over (a 0.3 s reaction, docs/users.md, and a moment to decide), and the
+# chair is still far enough out that the camera sees both seats (close to the table it sees only
+# the seat ahead, and the belief holds perceived locations only).
+CHANGE_AFTER_COMMIT_S = 1.0
+# "A change of mind followed within 2 s" (issue #6, targets).
+FOLLOW_WITHIN_S = 2.0
+# --quick: one scene with two seats in view and the moderate user, the change of mind included.
+QUICK_SCENES = ("table_rotated",)
+QUICK_LEVELS = ("moderate",)
+
+
+def register(sub):
+    p = sub.add_parser("intent", help="intent inference and shared control with simulated users of increasing noise",
+                       description=__doc__.split("\n\n")[0])
+    p.add_argument("--scenes", nargs="+", metavar="NAME", help="scene names (default: every shipped scene)")
+    p.add_argument("--noise", nargs="+", metavar="LEVEL", choices=LEVEL_NAMES,
+                   help=f"user noise levels to run, of {', '.join(LEVEL_NAMES)} (default all; --quick: moderate)")
+    p.add_argument("--no-change-of-mind", dest="change_of_mind", action="store_false",
+                   help="skip the change-of-mind user")
+    p.add_argument("--seed", type=int, default=0, help="base seed of every episode (default 0)")
+    p.add_argument("--quick", action="store_true",
+                   help=f"a handful of episodes: scene {', '.join(QUICK_SCENES)} unless --scenes, level moderate unless --noise")
+    p.add_argument("--out", metavar="DIR", help="write episodes.csv, beliefs.csv and PNG plots here")
+    p.add_argument("--json", action="store_true", help="print one JSON document on stdout")
+    p.set_defaults(func=run)
+
+
+def episode_seed(base: int, *keys: str) -> int:
+    """A seed for one (scene, user kind, ...) from the base seed, stable across runs and machines."""
+    words = [base] + [zlib.crc32(k.encode()) for k in keys]
+    return int(np.random.SeedSequence(words).generate_state(1)[0])
+
+
+def level_user(level: NoiseLevel):
+    from assist.users import load_user
+    spec = load_user(level.base_user)
+    return dataclasses.replace(spec, description=level.doc, **dict(level.overrides))
+
+
+def aimed_at(spec, seat):
+    from assist.users import TargetSpec
+    return dataclasses.replace(spec, target=TargetSpec(near_xy_m=(seat.location.x_m, seat.location.y_m)))
+
+
+def changing_user(spec, first, second, at_s: float | None):
+    """`spec` aimed at `first`, changing to `second` at `at_s` (never when None)."""
+    from assist.users import TargetChange, TargetSpec
+    changes = () if at_s is None else (
+        TargetChange(at_s=at_s, target=TargetSpec(near_xy_m=(second.location.x_m, second.location.y_m))),)
+    return dataclasses.replace(aimed_at(spec, first), changes=changes)
+
+
+def starts(scene) -> list:
+    """(name, pose) of every viewpoint, then the wheelchair start when it is none of them."""
+    out = [(v.name, v.pose) for v in scene.viewpoints]
+    s = scene.wheelchair_start.pose
+    if all(abs(s.x_m - p.x_m) + abs(s.y_m - p.y_m) > 0.05 or abs(s.yaw_rad - p.yaw_rad) > 1e-3 for _, p in out):
+        out.append(("start", s))
+    return out
+
+
+def seen_seats(labels) -> list[str]:
+    """Distinct true seats among a frame's location labels (locations on no seat are "none@...")."""
+    return sorted({x for x in labels if x and not x.startswith("none@")})
+
+
+def choose_start(scene, truth, stack, seed: int):
+    """(start name, pose, seats seen) of the start whose first frame shows the most seats."""
+    from assist.shared_episode import run_shared_episode
+    from assist.users import NoInputUserSpec
+    usable = {s.id for s in truth.seats if s.dock_free and s.floor_clear}
+    best = None
+    for name, pose in starts(scene):
+        # A zero-length episode: the world, the first full perception frame and its seat labels only.
+        r = run_shared_episode(scene, NoInputUserSpec(), start=pose, seed=seed, stack=stack, timeout_s=0.0)
+        seats = seen_seats(r.labels)
+        if best is None or len(seats) > len(best[2]):
+            best = (name, pose, seats)
+        if usable and usable <= set(seats):
+            break
+    return best
+
+
+def neighbour(truth, seat, others: list[str]):
+    """The seat of `others` nearest `seat`. A change of mind to a neighbouring place stays in the
+    camera's view on the way; a seat across the table drops out of view as the chair nears the
+    table top, and the belief (and the simulated user) can only hold perceived locations."""
+    return min((truth.seat(s) for s in others),
+               key=lambda o: (float(np.hypot(*(o.location.xy - seat.location.xy))), o.id))
+
+
+def change_instant(trace, first_seat: str, duration_s: float, outcome: str) -> float:
+    """CHANGE_AFTER_COMMIT_S after the pilot's first commitment to `first_seat`, but no later than
+    halfway from that commitment (or the start, when it never came) to the moment the chair came
+    to rest (an episode that stops has been still for its last second); to 0.1 s."""
+    t_rest = duration_s - 1.0 if outcome in ("docked", "stopped") else duration_s
+    t_commit = next((t for t, committed, *_ in trace if committed == first_seat), None)
+    t0 = 0.0 if t_commit is None or t_commit >= t_rest else t_commit
+    return round(min(t0 + CHANGE_AFTER_COMMIT_S, 0.5 * (t0 + t_rest)), 1)
+
+
+def change_follow(result, at_s: float | None, second_seat: str | None) -> tuple:
+    """(switched_s, top_after_s, commit_after_s) of a planned change of mind, from the traces:
+    when the user's target became `second_seat` (None: they never found it among the perceived
+    locations), and how long after that the belief's top and its commitment were that seat."""
+    if at_s is None or second_seat is None:
+        return None, None, None
+    switched = next((t for t, seat in result.intended_trace if t >= at_s - 0.05 and seat == second_seat), None)
+    if switched is None:
+        return None, None, None
+    after = lambda k: next((round(row[0] - switched, 3) for row in result.belief_trace  # noqa: E731
+                            if row[0] >= switched - 1e-9 and row[k] == second_seat), None)
+    return switched, after(2), after(1)
+
+
+def episode_row(episode: int, kind: str, meta: dict, result) -> dict:
+    """Every scalar of one episode (the CSV row and the JSON entry)."""
+    r = result
+    switched, top_after, commit_after = change_follow(r, meta.get("change_planned_s"), meta.get("second_seat"))
+    return {"episode": episode, "kind": kind, **meta, "assisted": r.assisted, "outcome": r.outcome,
+            "success": r.success, "intended_seat": r.intended_seat, "final_seat": r.final_seat,
+            "inferred_correct": r.inferred_correct, "time_to_correct_commit_s": r.time_to_correct_commit_s,
+            "wrong_commitments": r.wrong_commitments, "commitments": r.commitments,
+            "lateral_error_m": r.lateral_error_m, "heading_error_deg": r.heading_error_deg,
+            "collisions": len(r.collisions),
+            "collision_parts": ";".join(sorted({f"{c.chair_part}>{c.other_owner}:{c.other_part}" for c in r.collisions})),
+            "input_effort": r.input_effort, "input_time_s": r.input_time_s, "duration_s": r.duration_s,
+            "wall_s": r.wall_s, "change_at_s": r.change_at_s, "change_top_after_s": r.change_top_after_s,
+            "change_commit_after_s": r.change_commit_after_s, "switched_at_s": switched,
+            "second_top_after_s": top_after, "second_commit_after_s": commit_after, "plans": r.plans,
+            "perceived_seats": ";".join(seen_seats(r.labels))}
+
+
+def belief_rows(episode: int, result) -> list[dict]:
+    """The belief trace in long format; several locations on one seat are summed."""
+    out = []
+    for t, committed, top, post in result.belief_trace:
+        by_seat: dict[str, float] = {}
+        for seat, q in post:
+            by_seat[seat] = by_seat.get(seat, 0.0) + q
+        out.extend({"episode": episode, "t_s": t, "seat": s, "posterior": round(q, 4), "committed": committed,
+                    "top": top} for s, q in by_seat.items())
+    return out
+
+
+def _progress(kind: str, row: dict) -> None:
+    t = row["time_to_correct_commit_s"]
+    ch = row["second_commit_after_s"]
+    print(f"[intent] {row['scene']:30s} {row['start']:5s} {kind:11s} {'assisted' if row['assisted'] else 'alone':8s} "
+          f"{row['outcome']:11s} want {row['intended_seat'] or '-':14s} got {row['final_seat'] or '-':14s} "
+          f"inferred {'-' if row['inferred_correct'] is None else ('yes' if row['inferred_correct'] else 'NO '):3s} "
+          f"commit {'-' if t is None else f'{t:.1f} s':>6s} effort {row['input_effort']:5.2f}"
+          + ("" if row["change_planned_s"] is None else
+             f" change@{row['change_planned_s']:.1f}s " + ("user did not find the second seat" if row["switched_at_s"] is None
+                                                          else f"commit+{'-' if ch is None else f'{ch:.1f}'}"))
+          + (f" COLLISION {row['collision_parts']}" if row["collisions"] else "") + f"  {row['wall_s']:.1f} s wall",
+          file=sys.stderr, flush=True)
+
+
+def _out_dir(text: str | None) -> Path | None:
+    if text is None:
+        return None
+    out = Path(text)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out {out}: is a file; give a folder (it is created when missing)")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise InputError(f"--out {out}: cannot create the folder ({e.strerror or e})") from None
+    return out
+
+
+def write_csv(rows: list[dict], path: Path, columns: list[str]) -> None:
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=columns)
+        w.writeheader()
+        w.writerows(rows)
+
+
+def run(args) -> int:
+    from assist.cli import emit_json
+    from assist.experiments._intent_report import (EPISODE_COLUMNS, BELIEF_COLUMNS, pick_examples, print_report,
+                                                   summarise_all)
+    from assist.shared_episode import run_shared_episode
+    from assist.stack import load_stack
+    from assist.users import load_user
+    from common.config import to_dict
+    from sim.oracle import ground_truth
+    from sim.scene import load_scene, shipped_scenes
+
+    if args.seed < 0:
+        raise InputError(f"--seed {args.seed}: the seed must be a whole number >= 0")
+    out_dir = _out_dir(args.out)
+    names = args.scenes or (list(QUICK_SCENES) if args.quick else shipped_scenes())
+    scenes = [load_scene(n) for n in names]  # a bad name fails here, before any episode
+    wanted = args.noise or (list(QUICK_LEVELS) if args.quick else list(LEVEL_NAMES))
+    levels = [lv for lv in LEVELS if lv.name in wanted]
+    users = {lv.name: level_user(lv) for lv in levels}
+    change_spec = load_user(CHANGE_USER) if args.change_of_mind else None
+    stack = load_stack()
+    t0 = time.perf_counter()
+    rows, beliefs, setups, results = [], [], [], []
+
+    def record(kind, meta, result):
+        row = episode_row(len(rows), kind, meta, result)
+        rows.append(row)
+        beliefs.extend(belief_rows(row["episode"], result))
+        results.append(result)
+        _progress(kind, row)
+
+    for scene in scenes:
+        truth = ground_truth(scene, stack.chair)
+        start, pose, seen = choose_start(scene, truth, stack, episode_seed(args.seed, scene.name, "probe"))
+        setup = {"scene": scene.name, "start": start, "seen_seats": seen, "target_seat": None, "second_seat": None,
+                 "change_at_s": None}
+        setups.append(setup)
+        if not seen:
+            print(f"[intent] {scene.name}: no seat in view from any start; skipped", file=sys.stderr, flush=True)
+            continue
+        rng = np.random.default_rng(episode_seed(args.seed, scene.name, "target"))
+        target = truth.seat(str(rng.choice(seen)))
+        setup["target_seat"] = target.id
+        for lv in levels:
+            seed = episode_seed(args.seed, scene.name, lv.name)
+            meta = {"scene": scene.name, "start": start, "seed": seed, "target_seat": target.id, "second_seat": None,
+                    "change_planned_s": None}
+            for assisted in (True, False):
+                record(lv.name, meta, run_shared_episode(scene, aimed_at(users[lv.name], target), start=pose, seed=seed,
+                                                         assisted=assisted, stack=stack))
+        if change_spec is None or len(seen) < 2:
+            continue
+        second = neighbour(truth, target, [s for s in seen if s != target.id])
+        seed = episode_seed(args.seed, scene.name, CHANGE_KIND)
+        pilot = run_shared_episode(scene, changing_user(change_spec, target, second, None), start=pose, seed=seed,
+                                   assisted=True, stack=stack)
+        at_s = change_instant(pilot.belief_trace, target.id, pilot.duration_s, pilot.outcome)
+        setup.update(second_seat=second.id, change_at_s=at_s,
+                     pilot={"outcome": pilot.outcome, "duration_s": pilot.duration_s, "wall_s": pilot.wall_s})
+        print(f"[intent] {scene.name:30s} pilot without the change: {pilot.outcome}, rest at {pilot.duration_s:.1f} s; "
+              f"change of mind {target.id} -> {second.id} at {at_s:.1f} s", file=sys.stderr, flush=True)
+        meta = {"scene": scene.name, "start": start, "seed": seed, "target_seat": target.id, "second_seat": second.id,
+                "change_planned_s": at_s}
+        for assisted in (True, False):
+            record(CHANGE_KIND, meta, run_shared_episode(scene, changing_user(change_spec, target, second, at_s),
+                                                         start=pose, seed=seed, assisted=assisted, stack=stack))
+    if not rows:
+        raise InputError("no episode ran: no scene showed a seat from any of its starts")
+    kinds = [lv.name for lv in levels] + ([CHANGE_KIND] if any(r["kind"] == CHANGE_KIND for r in rows) else [])
+    doc = {"experiment": "intent", "seed": args.seed, "quick": args.quick,
+           "users": {**{lv.name: {"doc": lv.doc, "spec": to_dict(users[lv.name])} for lv in levels},
+                     **({CHANGE_KIND: {"doc": "config/users/change_mind.yaml, retargeted; change halfway through the "
+                                              "approach (see setups)", "spec": to_dict(change_spec)}}
+                        if change_spec is not None else {})},
+           "follow_within_s": FOLLOW_WITHIN_S, "setups": setups, **summarise_all(rows, kinds, FOLLOW_WITHIN_S),
+           "wall_s": time.perf_counter() - t0, "episodes": rows, "files": []}
+    if out_dir is not None:
+        from assist.draw_belief import draw_belief_examples, draw_intent_summary
+        try:
+            write_csv(rows, out_dir / "episodes.csv", EPISODE_COLUMNS)
+            write_csv(beliefs, out_dir / "beliefs.csv", BELIEF_COLUMNS)
+        except OSError as e:
+            raise InputError(f"--out {out_dir}: cannot write ({e.strerror or e})") from None
+        examples = [(f"{kind}: {rows[i]['scene']}, start {rows[i]['start']}, assisted, seed {rows[i]['seed']}", results[i],
+                     rows[i]["switched_at_s"] if rows[i]["switched_at_s"] is not None else rows[i]["change_planned_s"])
+                    for kind, i in pick_examples(rows, kinds)]
+        written = [out_dir / "episodes.csv", out_dir / "beliefs.csv",
+                   draw_belief_examples(examples, out_dir / "belief_examples.png"),
+                   draw_intent_summary(doc, out_dir / "summary.png")]
+        doc["files"] = [str(p) for p in written]
+        print(f"[intent] wrote {', '.join(doc['files'])}", file=sys.stderr, flush=True)
+    print_report(doc, sys.stderr if args.json else sys.stdout)
+    if args.json:
+        emit_json(doc)
+    return 0
