@@ -16,6 +16,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
+from assist.outputs import output_file
 from common.errors import InputError
 
 NO_SEAT = "no true seat"
@@ -147,14 +148,7 @@ def episode_caption(result) -> str:
 
 
 def _writable(path) -> Path:
-    out = Path(path)
-    if out.suffix.lower() != ".png":
-        raise InputError(f"belief figure {out}: the file is written as PNG; name it *.png")
-    try:
-        out.parent.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise InputError(f"belief figure {out}: cannot create its folder ({e.strerror or e})") from None
-    return out
+    return output_file(path, ".png", "belief figure")
 
 
 def _save(fig: Figure, out: Path, dpi: int) -> Path:

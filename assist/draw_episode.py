@@ -19,6 +19,7 @@ from matplotlib.patches import FancyArrow, Patch, Polygon
 
 from assist.episode_track import (footprint_indices, odom_poses, phase_runs, planned_world, signed_speeds,
                                   split_by_gear, start_pose, true_poses)
+from assist.outputs import output_file
 from common.errors import InputError
 from common.geometry import Pose2D, oriented_box_corners, transform_points_2d
 from common.robot import WheelchairConfig
@@ -289,15 +290,7 @@ def episode_figure(result, scene: Scene, truth, chair: WheelchairConfig, extra_s
     return fig
 
 
-def _writable(path, suffix: str, what: str) -> Path:
-    out = Path(path)
-    if out.suffix.lower() != suffix:
-        raise InputError(f"{what} {out}: the file is written as {suffix[1:].upper()}; name it *{suffix}")
-    try:
-        out.parent.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise InputError(f"{what} {out}: cannot create its folder ({e.strerror or e})") from None
-    return out
+_writable = output_file
 
 
 def draw_episode(result, scene: Scene, truth, chair: WheelchairConfig, path_png, *, extra_solids=(),

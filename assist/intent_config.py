@@ -63,6 +63,8 @@ class SharedControlConfig:
     confirm_hold_s: float = param(1.0, ge=0.0, doc="how long the confirming push must be held")
     cancel_cosine: float = param(-0.5, ge=-1.0, le=1.0, doc="user and robot commands this opposed cancel...")
     cancel_deflection: float = param(0.5, gt=0.0, le=1.5, doc="...when the user's command is at least this strong")
+    pause_cosine: float = param(0.0, ge=-1.0, le=1.0, doc="a command this far off the robot's, as strong, pauses "
+                                "the blend for that step (the user alone drives)")
     forward_is_consent: bool = True
     resume_cosine: float = param(0.5, ge=-1.0, le=1.0, doc="blend mode: agreement that resumes after a cancel...")
     resume_hold_s: float = param(0.5, ge=0.0, doc="...when held this long")
@@ -72,6 +74,8 @@ class SharedControlConfig:
             raise FieldProblem("confidence_high", "must exceed confidence_low")
         if self.resume_cosine <= self.cancel_cosine:
             raise FieldProblem("resume_cosine", "must exceed cancel_cosine")
+        if self.pause_cosine < self.cancel_cosine:
+            raise FieldProblem("pause_cosine", "must not be below cancel_cosine (a pause is the milder response)")
 
 
 @dataclass(frozen=True)

@@ -6,7 +6,8 @@ location (the user may still be heading for it, or turn back to it), so a locati
 a fresh frame is kept as long as that frame could not have seen it: its edge point, at the
 lowest table height perception accepts, lies outside the camera's field of view or range. A
 location that was in view and is no longer detected is gone (a chair was pushed in, or the
-detection was spurious).
+detection was spurious) once it has been missed in `max_misses` frames in a row: a single frame
+that fails to split a long free edge into its boxes does not make the places go away.
 """
 
 from __future__ import annotations
@@ -38,12 +39,24 @@ def in_view(location: Pose2D, height_m: float, base: Pose2D, cam: CameraConfig) 
 
 
 def remember(previous, fresh, base: Pose2D, cam: CameraConfig, height_m: float,
-             box_width_m: float, match_heading_rad: float) -> tuple:
-    """The fresh locations, plus each previous one that the fresh frame, taken from `base`, could
-    not have seen and that no fresh location stands for. Two locations less than a box width apart
-    with the same heading are one place: perception's boxes are disjoint, and on a long edge their
-    positions shift from frame to frame with the part of the edge in view."""
-    kept = [c for c in previous
-            if nearest(fresh, c.location, box_width_m - 1e-6, match_heading_rad) is None
-            and not in_view(c.location, height_m, base, cam)]
+             box_width_m: float, match_heading_rad: float, misses: dict | None = None,
+             max_misses: int = 1) -> tuple:
+    """The fresh locations, plus each previous one that no fresh location stands for and that the
+    fresh frame, taken from `base`, could not have seen, or has missed fewer than `max_misses`
+    times in a row (`misses`: id(location) -> count, kept by the caller between frames). Two
+    locations less than a box width apart with the same heading are one place: perception's boxes
+    are disjoint, and on a long edge their positions shift from frame to frame with the part of
+    the edge in view."""
+    misses = {} if misses is None else misses
+    kept = []
+    for c in previous:
+        if nearest(fresh, c.location, box_width_m - 1e-6, match_heading_rad) is not None:
+            misses.pop(id(c), None)
+            continue
+        if in_view(c.location, height_m, base, cam):
+            misses[id(c)] = misses.get(id(c), 0) + 1
+            if misses[id(c)] >= max_misses:
+                misses.pop(id(c), None)
+                continue
+        kept.append(c)
     return tuple(fresh) + tuple(kept)

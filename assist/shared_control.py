@@ -12,6 +12,9 @@ The user keeps control:
   cancels the assistance in that very step; it resumes only after the user agrees with the
   robot again for `resume_hold_s` (blend mode) or confirms again (confirm mode), or when the
   belief commits to another location;
+- a strong command across the robot's (cosine below `pause_cosine`, at least `cancel_deflection`)
+  pauses the blend for that step: the user alone drives while turning away from the robot's
+  course, and the blend returns with agreement, without a resume hold;
 - in `confirm` mode nothing is blended until the user confirms the committed location with a
   forward push of at least `confirm_forward` held for `confirm_hold_s` (a latched forward on a
   switch interface does the same);
@@ -120,6 +123,11 @@ def blend(u_user: JoystickSample, u_robot: VelocityCommand | None, belief: Belie
                                reason="waiting for confirmation" if state.phase == "waiting" else "cancelled by the user")
         state = rep(state, phase="assisting", hold_since_s=None)
 
+    if strength >= cfg.cancel_deflection and cosine < cfg.pause_cosine:
+        # Strong input across the robot's (turning away from where it is going): the user drives
+        # alone for as long as they do, without the robot's share holding them to the old course.
+        return to_velocity(u_user, jc), rep(state, alpha=0.0,
+                           reason=f"user input across the assistance (cosine {cosine:.2f}): paused")
     alpha = alpha_of(belief.confidence, cfg)
     u = VelocityCommand((1 - alpha) * v_user.v_mps + alpha * u_robot.v_mps,
                         (1 - alpha) * v_user.omega_radps + alpha * u_robot.omega_radps)

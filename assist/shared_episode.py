@@ -143,6 +143,7 @@ def run_shared_episode(scene, user_spec, *, view: str | None = None, start: Pose
         first_input = correct_at = None
         commits, wrong, last_commit, n_plans = 0, 0, None, 0
         intended, intended_trace, intended_spec = None, [], None
+        misses: dict = {}
         effort = active_s = limited_s = 0.0
         trace = []
         next_look = 1.0 / cfg.monitor_hz
@@ -156,9 +157,14 @@ def run_shared_episode(scene, user_spec, *, view: str | None = None, start: Pose
             if t >= next_look:
                 look = True
                 next_look += 1.0 / cfg.monitor_hz
-                seen = usable_locations(ep._perceive(full=False))
-                fresh = free = remember(free, seen, pose, stack.camera, stack.perception.min_height_m,
-                                        stack.perception.box_width_m, math.radians(intent.belief.match_heading_deg))
+                seen = usable_locations(ep._perceive(full=False))   # merges the frame into the map, always
+                # Past the staging pose the camera sees only the near part of the top, and its edge
+                # estimate degrades (as in the docking episode, which refines once there and then
+                # keeps that pose): the locations are left as they were.
+                if not (plan_cand is not None and past_staging(pose, plan_cand, cfg.refine_window_m)):
+                    fresh = free = remember(free, seen, pose, stack.camera, stack.perception.min_height_m,
+                                            stack.perception.box_width_m, math.radians(intent.belief.match_heading_deg),
+                                            misses, MEMORY_MAX_MISSES)
             sample = user.command(t, pose, free, rng_user)
             # The intended seat is where the user's target first resolves, and again after each change of
             # mind; in between the user follows that place from frame to frame.
@@ -177,7 +183,7 @@ def run_shared_episode(scene, user_spec, *, view: str | None = None, start: Pose
             # stays within the planner's tracking tolerance of it and the location has not moved
             # (planning/replan.py); otherwise it is redone from where the chair is. Replanning at
             # every look instead switched between near-equal forward and reverse manoeuvres.
-            if plan_cand is not None and look:
+            if plan_cand is not None and fresh is not None:
                 plan_cand = nearest(free, plan_cand.location, 0.3, math.radians(20)) or plan_cand
             if assisted and plan is not None and look and tgt is not None and belief.commit_serial == plan_serial:
                 cand = plan_cand
@@ -265,6 +271,22 @@ def run_shared_episode(scene, user_spec, *, view: str | None = None, start: Pose
 # planner's own 0.10 m made the chair shuttle. Kanayama tracking of the nearest point of the plan
 # takes such offsets back; a new plan is made beyond this.
 SHARED_TRACKING_TOLERANCE_M = 0.25
+
+
+# A location in view but not detected is dropped after two looks in a row (1 s at the 2 Hz monitor):
+# on the workbenches a single 320 x 240 frame often saw only part of the long free edge and listed
+# one box where there are two, which took the user's commitment away for a look.
+MEMORY_MAX_MISSES = 2
+
+
+def past_staging(pose: Pose2D, cand, window_m: float) -> bool:
+    """Is the chair more than `window_m` past the candidate's staging pose, near its approach line?"""
+    rel = pose.relative_to(cand.staging_pose)
+    return rel.x_m > window_m and abs(rel.y_m) <= 0.5 * cand_span(cand)
+
+
+def cand_span(cand) -> float:
+    return math.hypot(cand.dock_pose.x_m - cand.staging_pose.x_m, cand.dock_pose.y_m - cand.staging_pose.y_m)
 
 
 def usable_locations(candidates) -> tuple:

@@ -131,6 +131,11 @@ shared_control:
   # first reverse segment; with it, a -0.2 cancel (100 deg) still cancelled on a re-plan's
   # sudden turn and 4 docked; with -0.5 and resuming at 0.5, 5 docked (the other three end in
   # a collision or a timeout under either setting).
+  # Pause (no blend for that step) when the push is as strong but more than 90 deg off the robot's
+  # command: a user turning toward another place after a change of mind is not held to the old
+  # course by the robot's 70 % share (modelling choice; the issue asks that strong input against
+  # the assistance pause or cancel it at once).
+  pause_cosine: 0.0
   forward_is_consent: true
   cancel_cosine: -0.5
   cancel_deflection: 0.5

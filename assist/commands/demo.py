@@ -26,13 +26,8 @@ def register(sub):
 
 
 def _out_dir(path: str) -> Path:
-    out = Path(path)
-    if out.exists() and not out.is_dir():
-        raise InputError(f"--out {out}: is a file, not a folder; give a folder for demo.png and demo.gif")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise InputError(f"--out {out}: cannot create the folder ({e.strerror or e})") from None
+    from assist.outputs import output_folder
+    out = output_folder(path)
     probe = out / ".dockassist-write-test"
     try:
         probe.write_bytes(b"")

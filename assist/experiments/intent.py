@@ -217,16 +217,8 @@ def _progress(kind: str, row: dict) -> None:
 
 
 def _out_dir(text: str | None) -> Path | None:
-    if text is None:
-        return None
-    out = Path(text)
-    if out.exists() and not out.is_dir():
-        raise InputError(f"--out {out}: is a file; give a folder (it is created when missing)")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise InputError(f"--out {out}: cannot create the folder ({e.strerror or e})") from None
-    return out
+    from assist.outputs import output_folder
+    return None if text is None else output_folder(text)
 
 
 def write_csv(rows: list[dict], path: Path, columns: list[str]) -> None:

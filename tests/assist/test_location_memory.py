@@ -52,3 +52,18 @@ def test_a_location_shifted_along_its_edge_by_less_than_a_box_is_the_same_place(
     assert remember((old,), (shifted,), near_base, CAM, H, 0.762, math.radians(20)) == (shifted,)
     other = cand(0.15, 0.8, 0.0, "bench")
     assert remember((old,), (other,), near_base, CAM, H, 0.762, math.radians(20)) == (other, old)
+
+
+def test_a_location_missed_once_in_view_survives_until_the_second_miss():
+    ahead = cand(2.0, 0.0, 0.0, "a")
+    misses = {}
+    once = remember((ahead,), (), ORIGIN, CAM, H, 0.762, math.radians(20), misses, max_misses=2)
+    assert once == (ahead,)
+    twice = remember(once, (), ORIGIN, CAM, H, 0.762, math.radians(20), misses, max_misses=2)
+    assert twice == ()
+    # A detection in between resets the count.
+    misses = {}
+    a1 = remember((ahead,), (), ORIGIN, CAM, H, 0.762, math.radians(20), misses, max_misses=2)
+    seen = cand(2.01, 0.0, 0.0, "a")
+    a2 = remember(a1, (seen,), ORIGIN, CAM, H, 0.762, math.radians(20), misses, max_misses=2)
+    assert a2 == (seen,)

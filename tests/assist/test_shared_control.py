@@ -114,6 +114,20 @@ def test_weak_or_sideways_input_does_not_cancel():
         assert st_.phase == "assisting"
 
 
+def test_strong_input_across_the_robot_pauses_the_blend_for_that_step_only():
+    b = confident_belief()
+    _, state = blend(JoystickSample(0.0, 0.6, 0.0), TOWARD_A, b, BlendState())
+    across = JoystickSample(0.04, 0.2, -0.9)                           # over 90 deg off, strong
+    u, st_ = blend(across, TOWARD_A, b, state)
+    assert st_.phase == "assisting" and st_.alpha == 0.0 and u == to_velocity(across, JC)
+    along = JoystickSample(0.06, 0.6, 0.0)                            # agreeing again: blended at once
+    u2, st2 = blend(along, TOWARD_A, b, st_)
+    assert st2.alpha > 0.0 and u2 != to_velocity(along, JC)
+    weak = JoystickSample(0.08, 0.2 * 0.4, -0.9 * 0.4)                 # as far off but weak: still blended
+    _, st3 = blend(weak, TOWARD_A, b, st2)
+    assert st3.alpha > 0.0
+
+
 def test_confirm_mode_waits_for_a_held_forward_push():
     b = confident_belief()
     cfg = SharedControlConfig(mode="confirm")
