@@ -131,6 +131,10 @@ def miss_reason(seat, judged, truth, pcfg) -> str:
         lab = labels[min(near)[1]]
         return "a nearby detection took a neighbouring seat (fewer boxes placed than fit)" if lab.verdict == "tp" else \
             f"nearby detection {lab.verdict}: {lab.reason}"
+    for r in judged.result.refusals:
+        if r.code == "floor_space_blocked" and any(
+                float(np.hypot(*(p.xy - seat.location.xy))) < w for p in r.locations):
+            return "dropped: clear floor space blocked and knee space not seen free"
     on = [(*_on_perceived_edge(st, e, seat.location.xy), st, e) for st in judged.result.structures for e in st.edges]
     if not on:
         return "table top not perceived"

@@ -205,7 +205,8 @@ def perceive(points: np.ndarray, T_world_camera: np.ndarray | None, config: Perc
             "floor_space_blocked",
             f"{len(dropped)} location(s) with {what} dropped: something stands in the clear floor space "
             f"in front of the edge, below {floor_top_m(chair, cfg):.2f} m, where the chair and its user would be: "
-            f"{where} (floor_blocked: keep in the perception config reports them with floor_clear false)"))
+            f"{where} (floor_blocked: keep in the perception config reports them with floor_clear false)",
+            tuple(c.location for c in dropped)))
     if view is None:
         refusals.append(Refusal("no_ray_information",
                                 "no camera rays could be reconstructed from this cloud: every location is unobserved"))

@@ -154,9 +154,14 @@ class Refusal:
 
     code: str
     message: str
+    # The locations the refusal concerns, where there are some (floor_space_blocked: those dropped).
+    locations: tuple = ()
 
     def to_dict(self) -> dict:
-        return {"code": self.code, "message": self.message}
+        d = {"code": self.code, "message": self.message}
+        if self.locations:
+            d["locations"] = [{"x_m": p.x_m, "y_m": p.y_m, "yaw_rad": p.yaw_rad} for p in self.locations]
+        return d
 
 
 @dataclass(frozen=True)
