@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from assist.controller import Reference, kanayama, tracking_errors
+from assist.controller import Reference, kanayama
 from assist.episode import Episode
 from assist.intent import initial_belief
 from assist.intent_config import IntentStageConfig, load_intent_config
@@ -144,6 +144,8 @@ def run_shared_episode(scene, user_spec, *, view: str | None = None, start: Pose
         commits, wrong, last_commit, n_plans = 0, 0, None, 0
         intended, intended_trace, intended_spec = None, [], None
         misses: dict = {}
+        # A fresh detection is the same location as the chosen one within the belief's carry-over gates.
+        same_place = (intent.belief.match_distance_m, math.radians(intent.belief.match_heading_deg))
         effort = active_s = limited_s = 0.0
         trace = []
         next_look = 1.0 / cfg.monitor_hz
@@ -180,11 +182,11 @@ def run_shared_episode(scene, user_spec, *, view: str | None = None, start: Pose
             belief = belief.update(pose, sample, dt, fresh)
             tgt = belief.committed_target
             # The user may drive off the plan at will. At every look the plan is kept while the chair
-            # stays within the planner's tracking tolerance of it and the location has not moved
+            # stays within SHARED_TRACKING_TOLERANCE_M of it and the location has not moved
             # (planning/replan.py); otherwise it is redone from where the chair is. Replanning at
             # every look instead switched between near-equal forward and reverse manoeuvres.
             if plan_cand is not None and fresh is not None:
-                plan_cand = nearest(free, plan_cand.location, 0.3, math.radians(20)) or plan_cand
+                plan_cand = nearest(free, plan_cand.location, *same_place) or plan_cand
             if assisted and plan is not None and look and tgt is not None and belief.commit_serial == plan_serial:
                 cand = plan_cand
                 try:
@@ -196,7 +198,7 @@ def run_shared_episode(scene, user_spec, *, view: str | None = None, start: Pose
                     pass
             if tgt is not None and belief.commit_serial != plan_serial:
                 plan_serial = belief.commit_serial
-                cand = nearest(free, tgt.location, 0.3, math.radians(20))
+                cand = nearest(free, tgt.location, *same_place)
                 seat = label(tgt.location, o2w)
                 commits += 1
                 wrong += int(intended is not None and seat != intended)
@@ -250,7 +252,7 @@ def run_shared_episode(scene, user_spec, *, view: str | None = None, start: Pose
                 # Docked: stopped square on the seat's approach line (the loop's docking tolerance) and
                 # no deeper than the paper's box, which perception checked free under the edge.
                 deepest = stack.perception.box_depth_m - stack.chair.dock_insertion_m
-                if outcome == "stopped" and abs(lat) <= cfg.docked_position_tol_m and -0.05 <= lon <= deepest \
+                if outcome == "stopped" and abs(lat) <= cfg.docked_position_tol_m and -SHORT_OF_DOCK_M <= lon <= deepest \
                         and abs(head) <= cfg.docked_heading_tol_deg:
                     outcome = "docked"
         ok = outcome == "docked" and not ep.track.contacts and (intended is None or final_seat == intended)
@@ -271,6 +273,9 @@ def run_shared_episode(scene, user_spec, *, view: str | None = None, start: Pose
 # planner's own 0.10 m made the chair shuttle. Kanayama tracking of the nearest point of the plan
 # takes such offsets back; a new plan is made beyond this.
 SHARED_TRACKING_TOLERANCE_M = 0.25
+# A user who lets go this far short of the dock pose still counts as docked: the footrest is then
+# 0.33 m under the edge instead of the 0.38 m of config/wheelchair.yaml's dock_insertion_m.
+SHORT_OF_DOCK_M = 0.05
 
 
 # A location in view but not detected is dropped after two looks in a row (1 s at the 2 Hz monitor):

@@ -241,7 +241,6 @@ class SteeringUser:
         self._phase: np.ndarray | None = None
         self._retries_left = spec.retries
         self._backing_from: Pose2D | None = None   # where the current back-out started
-        self._arrived_at: Pose2D | None = None     # where the user last stopped (None: on the way)
         self._stall: tuple[float, Pose2D] | None = None   # (since, where) while pushing without moving
         self._done = False                         # stopped at the goal for good (until a change of mind)
 
@@ -281,7 +280,7 @@ class SteeringUser:
                     > self.spec.track_distance_m:
                 return self._goal
             if self._goal_spec is not None:         # a change of mind: a new approach
-                self._done, self._arrived_at, self._backing_from = False, None, None
+                self._done, self._backing_from = False, None
             self._goal, self._goal_spec = targets[k], spec
         else:
             m = match_targets([self._goal], targets, self.spec.track_distance_m, math.radians(self.spec.track_heading_deg))
@@ -340,9 +339,8 @@ class SteeringUser:
         if not pushing:                          # resting: the chair stands still, and that is no stall
             self._stall = None
         if clean != (0.0, 0.0) and not (pushing and self._stalled(t_s, pose)):
-            self._arrived_at = None
             return clean
-        self._arrived_at, self._stall = pose, None
+        self._stall = None
         if self._retries_left > 0 and not self.aligned(pose, goal):
             self._retries_left -= 1
             self._backing_from = pose
