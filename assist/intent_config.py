@@ -19,8 +19,8 @@ from common.config import FieldProblem, load, load_stage, param
 class IntentConfig:
     """Belief model, its guards, commitment and carry-over. Justified in config/intent.yaml."""
 
-    beta_per_m: float = param(3.0, gt=0.0, le=100.0, doc="Boltzmann rationality: nats of evidence per metre of cost change")
-    smoothing_s: float = param(0.5, ge=0.0, le=5.0, doc="time constant of the low-pass on the stick before evidence (0: off)")
+    beta_per_m: float = param(4.5, gt=0.0, le=100.0, doc="Boltzmann rationality: nats of evidence per metre of cost change")
+    smoothing_s: float = param(0.3, ge=0.0, le=5.0, doc="time constant of the low-pass on the stick before evidence (0: off)")
     horizon_s: float = param(0.5, gt=0.0, le=5.0, doc="look-ahead over which a command's effect on the cost is measured")
     heading_weight_m: float = param(0.7, ge=0.0, le=10.0, doc="default cost: metres per unit of (1 - cos heading error)")
     lookahead_m: float = param(0.5, gt=0.0, le=5.0, doc="default cost: pure-pursuit carrot distance")
@@ -36,9 +36,9 @@ class IntentConfig:
     prior: Literal["locations", "structures"] = "locations"
     commit_prob: float = param(0.5, gt=0.0, le=1.0, doc="top location's probability needed to commit")
     commit_margin: float = param(0.25, gt=0.0, le=1.0, doc="top minus second needed to commit")
-    commit_dwell_s: float = param(1.0, ge=0.0, doc="how long the top must meet both before the commitment is made")
-    switch_margin: float = param(0.45, gt=0.0, le=1.0, doc="lead a challenger needs over the committed location")
-    switch_dwell_s: float = param(0.5, ge=0.0, doc="how long the challenger must hold that lead")
+    commit_dwell_s: float = param(1.5, ge=0.0, doc="how long the top must meet both before the commitment is made")
+    switch_margin: float = param(0.4, gt=0.0, le=1.0, doc="lead a challenger needs over the committed location")
+    switch_dwell_s: float = param(0.2, ge=0.0, doc="how long the challenger must hold that lead")
     release_margin: float = param(0.05, gt=0.0, le=1.0, doc="belief within this of the prior everywhere counts as no information")
     release_dwell_s: float = param(2.0, ge=0.0, doc="how long without information before the commitment is dropped")
     match_distance_m: float = param(0.30, gt=0.0, doc="carry-over gate: location moved at most this far between frames")

@@ -1,16 +1,21 @@
 # Intent inference and shared control (assist/intent.py, assist/shared_control.py; field
 # meanings in assist/intent_config.py and docs/users.md).
 #
-# Where a number below is a modelling choice, it says so. "Measured" means a sweep over 150
-# random synthetic layouts (1-3 rectangular tables with 1-3 docking sides each, 2-10 docking
-# locations, the chair starting 2.5-5 m away on the approach side of its target) driven by the
-# `steer` scripted user (noise 0.1) on a unicycle chair at 50 Hz. With the values below: the
-# intended location was the top of the belief when the user arrived in 96 % of episodes (96 %
-# with noise 0.25 and a 0.15 tremor, 89 % with input only 60 % of the time); 6 % of episodes
-# committed to another location at some point before arrival; 23 % had not committed to the
-# intended one by then (mostly a neighbour on the same table is equally likely until the last
-# turn). A change of mind toward a location at least 60 deg away took a median 2.3 s to reach
-# the top of the belief.
+# Where a number below is a modelling choice, it says so. "Measured" means
+# `dockassist experiment intent-sweep --layouts 150` (seed 0; docs/users.md): 150 random layouts
+# (1-3 rectangular tables with 1-3 docking sides each, 2-10 docking locations, the chair starting
+# 2.5-5 m away on the approach side of its target), the moderate user (noise 0.15, a 5 Hz tremor of
+# 0.1, 0.5 s reaction) on a unicycle chair at 50 Hz, each layout driven straight and again with a
+# change of mind 1 s after the commitment. With the values below: the target was on top of the
+# belief when the user stopped in 97 % of episodes and committed in 66 % (mostly a neighbour on the
+# same edge is as likely until the last metre); 1 % committed to another location on the way; the
+# correct commitment came a median 5.2 s after the first input (most starts are 3-5 m out); a
+# change of mind reached the top of the belief in a median 1.79 s and the commitment in 2.29 s
+# (p90 7.7 s), 13 % of them within 2 s, all counted from the change instant, so including the
+# user's 0.5 s reaction. The values before this sweep (beta 3.0, smoothing 0.5 s, commit dwell
+# 1 s, switch 0.45 for 0.5 s) gave 96 % / 65 % / 4 % / 5.7 s and a change of mind 2.22 s to the
+# top, 3.78 s to the commitment, none within 2 s. Figures marked "earlier sweep" come from the
+# first version of that sweep (the steer user with noise 0.1) and were not re-run.
 
 joystick:
   # Modelling choice: a tenth of the throw, the order of the neutral play of proportional
@@ -38,22 +43,35 @@ switch:
 
 belief:
   # Boltzmann rationality (Dragan & Srinivasa 2013; Javdani et al. 2015): nats of evidence per
-  # metre of cost-to-go a command gains. Measured trade-off: 2.0 committed wrongly in 1 % of
-  # episodes but left 37 % uncommitted; 4.5 left 13 % uncommitted but committed wrongly in 16 %;
-  # 3.0 sits between (6 %, 23 %).
-  beta_per_m: 3.0
-  # Low-pass (time constant) on the stick before it is read as evidence. Measured with noise
+  # metre of cost-to-go a command gains. Measured, with smoothing 0.3 s, a 0.3 switch margin held
+  # 0.2 s and tau_input 3 s: 4.5 with a 1 s commit dwell committed wrongly in 5 % of episodes, with
+  # 1.5 s in 1 % (change of mind committed in 2.17 / 2.16 s); 6.0 in 11 % and 4 % (2.26 / 2.06 s).
+  # With the values below, 6.0 commits wrongly in 2 % and follows a change of mind in 2.11 s
+  # (42 % within 2 s) against 1 % and 2.29 s at 4.5; but in the closed loop with perception
+  # (`dockassist experiment intent`, seed 0) it committed wrongly 0.75 / 0.67 times per assisted
+  # steady / moderate episode against 0.33 / 0.58 at 4.5 (0.17 / 0.42 at 3.0), mostly on
+  # two_tables' round-table view, whose perceived locations jump 5-16 cm from frame to frame, and
+  # inferred the moderate user's seat in 11 of 12 episodes (12 of 12 at 4.5). 4.5 is the choice
+  # that keeps the loop's inference as it was at 3.0 and follows a change of mind about 1.5 s
+  # sooner (the earlier sweep: 2.0 left 37 % uncommitted, 3.0 23 %).
+  beta_per_m: 4.5
+  # Low-pass (time constant) on the stick before it is read as evidence. Earlier sweep, noise
   # 0.25 and a 0.15 tremor: without it the intended location was on top at arrival in 69 % of
-  # episodes, with 0.5 s in 96 %. Intent changes more slowly than a hand's jitter.
-  smoothing_s: 0.5
+  # episodes, with 0.5 s in 96 %. Intent changes more slowly than a hand's jitter. Measured at beta 3.0
+  # over 80 layouts: 0.3 s and 0.5 s both kept the target on top at arrival in 94 %, and 0.3 s
+  # brought a change of mind to the top 0.1 s sooner (2.08 / 2.19 s).
+  smoothing_s: 0.3
   # Look-ahead over which a command's effect on the cost is measured (the likelihood is then a
   # rate, independent of the sampling rate). Modelling choice: about one reaction time.
   horizon_s: 0.5
   # Default cost-to-go (assist/intent_geometry.py): distance to go along the cheapest route +
   # heading_weight_m * (1 - cos heading error); (1 - cos) is smooth at zero, so jitter about the
-  # right heading is not evidence against the location aimed at. Measured: 0.5 committed wrongly
-  # in 3 % of episodes but a 125 deg change of mind took 2.3 s to reach the top; 1.0 took 1.5 s but
-  # committed wrongly in 18 %; 0.7 takes 1.8 s (tests/assist/test_intent.py) at 6 %.
+  # right heading is not evidence against the location aimed at. Earlier sweep: 0.5 committed
+  # wrongly in 3 % of episodes but a 125 deg change of mind took 2.3 s to reach the top; 1.0 took
+  # 1.5 s but committed wrongly in 18 %; 0.7 takes 1.8 s (tests/assist/test_intent.py) at 6 %.
+  # Measured over 80 layouts (beta 3.0, the earlier commitment settings): 1.0 against 0.7 brings a change
+  # of mind to the top in 1.78 s instead of 2.19 s, but the target is on top at arrival in 81 %
+  # instead of 94 % and 12-15 % of episodes commit wrongly instead of 5 %.
   heading_weight_m: 0.7
   # Pure-pursuit carrot (modelling choice), and the offset from the approach line that counts
   # as plain distance (the chair's half width, 0.32 m); beyond it, and for any offset over the
@@ -74,7 +92,7 @@ belief:
   # docking location, since the box was slid under it there.
   edge_half_extent_m: 0.381
   # Guards against runaway confidence. Tempering: no location gains or loses more than this
-  # many nats per second (a straight run at full speed gives 0.8 m/s * 3 = 2.4).
+  # many nats per second (a straight run at full speed gives 0.8 m/s * 4.5 = 3.6).
   max_evidence_nats_per_s: 4.0
   # Floor: no location (and no structure) falls more than e^4 = 55 times below the best, so a
   # change of mind never has more than 4 nats per level to overcome (modelling choice).
@@ -87,19 +105,23 @@ belief:
   # Uniform over locations (each perceived place equally likely), or over structures.
   prior: locations
   # Commitment: the top location needs probability 0.5 and a 0.25 lead over the second, both
-  # held for 1 s; switching needs a 0.45 lead held for 0.5 s (hysteresis). Released after the
-  # belief has been within 0.05 of the prior everywhere for 2 s. The thresholds are modelling
-  # choices; tests/assist/test_intent.py checks that input swinging the lead between +-0.3
-  # commits once and never flips (a 0.35 switch margin held 0.3 s flipped 12 times in 40 s), and
-  # that the 125 deg change of mind is committed 1.0 s after it tops the belief. The commit dwell
-  # is measured: without it 19 % of episodes committed, for about 2 s, to a wrong location before
-  # arrival (mostly the neighbouring side round a table corner, before the last turn shows which
-  # side); with 1 s, 6 %.
+  # held for 1.5 s; switching needs a 0.40 lead held for 0.2 s (hysteresis). Released after the
+  # belief has been within 0.05 of the prior everywhere for 2 s. The commit dwell is measured:
+  # the earlier sweep found that without one 19 % of episodes committed, for about 2 s, to a wrong
+  # location before arrival (mostly the neighbouring side round a table corner, before the last
+  # turn shows which side); with tau_input 3 s and a 0.3 switch margin, 1 s gives 5 % and 1.5 s 1 % at
+  # beta 4.5 (11 % and 4 % at beta 6.0); with the values below, 1 %. Switching: measured at beta 3.0, a 0.45 lead held 0.5 s took 3.78 s to commit a change
+  # of mind, 0.2 s 3.48 s, a 0.3 lead for 0.2 s 2.96 s; at beta 4.5 and 6.0, 0.30 and 0.37 for
+  # 0.2 s differ by 0.05 s or less. 0.40 is the least margin with which tests/assist/test_intent.py's
+  # wiggle (input reversed whenever the lead reaches +-0.29; with the smoothing the lead overshoots
+  # to +-0.35 at beta 4.5, +-0.38 at 6.0) commits once and never flips; at 0.37 and beta 6.0 it
+  # switched once. A 0.35 margin held 0.3 s
+  # flipped 12 times in 40 s at beta 3.0 (earlier sweep).
   commit_prob: 0.5
   commit_margin: 0.25
-  commit_dwell_s: 1.0
-  switch_margin: 0.45
-  switch_dwell_s: 0.5
+  commit_dwell_s: 1.5
+  switch_margin: 0.40
+  switch_dwell_s: 0.2
   release_margin: 0.05
   release_dwell_s: 2.0
   # Carry-over between perception frames: the same location if it moved at most 0.3 m and its

@@ -218,7 +218,8 @@ def test_commit_dwell_ignores_brief_leads():
         return commits
 
     cfg = IntentConfig()
-    assert set(brief_lead(cfg)) == {None}
+    # The brief lead of "a" is never committed (the turn back may, later, commit "b").
+    assert 0 not in brief_lead(cfg)
     assert 0 in brief_lead(dataclasses.replace(cfg, commit_dwell_s=0.0))
 
 
@@ -251,7 +252,10 @@ def test_switching_commitment_needs_the_larger_margin_for_the_dwell_time():
 def test_carry_over_matches_moved_locations_and_handles_new_and_vanished():
     b = feed(initial_belief(CANDS), hold(0.0, 1.0, 2.5))              # turning left: the table
     assert b.committed == 2
+    b = feed(b, hold(0.0, 0.0, 2.0, t0=2.5))       # a pause: the ratios relax inside the log-odds floor
+    assert b.committed == 2
     p = b.posterior
+    assert p[2] / p[0] < math.exp(b.model.config.max_log_odds)    # so the floor leaves the ratios as they are
     # Next frame: the desk's right place is gone, the other two moved a few cm and are listed in
     # another order, and a new place appears on the table.
     moved = [cand(0.53, 3.48, math.pi / 2 + 0.02, "table"), cand(2.0, 4.0, math.pi / 2, "table"),
@@ -264,7 +268,7 @@ def test_carry_over_matches_moved_locations_and_handles_new_and_vanished():
     assert q[0] / q[2] == pytest.approx(p[2] / p[0], rel=1e-6)
     assert q[1] / q[2] == pytest.approx((1 / 3) / p[0], rel=1e-6)
     # Passing candidates to update does the same.
-    d = b.update(ORIGIN, JoystickSample(2.5, 0.0, 0.0), DT, moved)
+    d = b.update(ORIGIN, JoystickSample(4.5, 0.0, 0.0), DT, moved)
     assert d.committed == 0 and len(d.posterior) == 3
 
 

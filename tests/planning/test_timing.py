@@ -2,7 +2,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import example, given, settings, strategies as st
 
 from common.geometry import Pose2D
 from planning.config import TimingConfig
@@ -21,12 +21,15 @@ def _docking_path(start: Pose2D, staging: Pose2D, approach_m: float = 0.8):
 
 def assert_within_limits(traj, cfg=TC):
     for pc in traj.pieces:
+        lim = {"forward": cfg.forward, "reverse": cfg.reverse, "approach": cfg.approach}[pc.kind]
+        assert pc.v_cap_mps <= lim.v_max_mps + 1e-12 and pc.a_max_mps2 == lim.a_max_mps2
         sel = (traj.t_s >= pc.t0_s - 1e-12) & (traj.t_s <= pc.t0_s + pc.duration_s + 1e-12)
+        if not sel.any():       # a piece shorter than the sampling interval has no samples to check
+            assert pc.duration_s < 1.0 / cfg.rate_hz + 1e-9
+            continue
         assert np.abs(traj.v_mps[sel]).max() <= pc.v_cap_mps * (1 + TOL) + 1e-12
         assert np.abs(traj.accel_mps2[sel]).max() <= pc.a_max_mps2 * (1 + TOL) + 1e-12
         assert np.abs(traj.jerk_mps3[sel]).max() <= pc.j_max_mps3 * (1 + TOL) + 1e-12
-        lim = {"forward": cfg.forward, "reverse": cfg.reverse, "approach": cfg.approach}[pc.kind]
-        assert pc.v_cap_mps <= lim.v_max_mps + 1e-12 and pc.a_max_mps2 == lim.a_max_mps2
         # a piece never runs against its gear
         assert np.all(traj.v_mps[sel] * pc.direction >= -1e-9)
     assert np.abs(traj.omega_radps).max() <= cfg.omega_max_radps * (1 + TOL) + 1e-12
@@ -113,6 +116,7 @@ def test_trajectory_arrays_are_read_only():
 @settings(max_examples=40, deadline=None)
 @given(x=st.floats(-3, 3), y=st.floats(-3, 3), yaw=st.floats(-math.pi, math.pi), yaw0=st.floats(-math.pi, math.pi),
        rate=st.sampled_from([10.0, 50.0, 100.0]))
+@example(x=0.0, y=1e-12, yaw=0.0, yaw0=0.0, rate=10.0)     # a sideways step of nothing: a piece with no samples
 def test_random_paths_keep_every_limit(x, y, yaw, yaw0, rate):
     cfg = TimingConfig(rate_hz=rate)
     p = _docking_path(Pose2D(0, 0, yaw0), Pose2D(x, y, yaw))
