@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from common.config import from_dict
@@ -201,6 +201,7 @@ legs = st.tuples(st.floats(0.03, 0.12), st.floats(0.0, 0.15))  # leg size, inset
 @settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(length=st.floats(0.9, 3.0), width=st.floats(0.6, 1.5), leg=legs, chair_x=st.floats(-1.0, 1.0),
        chair_in=st.floats(0.0, 1.0))
+@example(length=1.0, width=1.09375, leg=(0.10546875, 0.05859375), chair_x=0.0, chair_in=0.0)  # a 3 mm free sliver
 def test_intervals_never_touch_an_obstacle_and_blocked_stretches_always_do(length, width, leg, chair_x, chair_in):
     size, inset = leg
     if 2 * (size + inset) > min(length, width):
@@ -227,7 +228,12 @@ def test_intervals_never_touch_an_obstacle_and_blocked_stretches_always_do(lengt
                 if W / 2 < beyond < e.length_m - W / 2:
                     assert placement_blockers(solids, e.location_at(beyond), CFG) != ()
         for b in e.blocked:
-            assert placement_blockers(solids, e.location_at((b.start_m + b.end_m) / 2), CFG) != ()
+            mid = (b.start_m + b.end_m) / 2
+            if placement_blockers(solids, e.location_at(mid), CFG) == ():
+                # The sweep samples every sweep_step_m: only a free sliver narrower than that (a
+                # box with under 2.5 mm to spare each side) may lie unseen inside a blocked stretch.
+                for q in (mid - CFG.sweep_step_m, mid + CFG.sweep_step_m):
+                    assert placement_blockers(solids, e.location_at(q), CFG) != ()
     for seat in truth.seats:
         assert placement_blockers(solids, seat.location, CFG) == ()
 
