@@ -69,7 +69,7 @@ def parse_settings(items: list[str] | None, grid: bool) -> list[tuple[str, list]
 def configs(fixed: list[tuple[str, list]], grid: list[tuple[str, list]]) -> list[dict]:
     """Every setting to run: the fixed fields with each combination of the grid's values, each
     validated now (a bad value is reported by its field before anything runs)."""
-    from assist.intent_config import load_intent_config
+    from assist.intent_config import IntentConfig, load_intent_config
     from common.config import from_dict, to_dict
     from common.errors import ConfigError
     base = to_dict(load_intent_config().belief)
@@ -78,7 +78,7 @@ def configs(fixed: list[tuple[str, list]], grid: list[tuple[str, list]]) -> list
     for combo in itertools.product(*[v for _, v in grid]) if grid else [()]:
         over = {k: v[0] for k, v in fixed} | dict(zip(keys, combo))
         try:
-            from_dict(type(load_intent_config().belief), base | over, source="--set/--grid")
+            from_dict(IntentConfig, base | over, source="--set/--grid")
         except ConfigError as e:
             raise InputError(str(e)) from None
         out.append(over)
