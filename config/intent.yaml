@@ -11,7 +11,7 @@
 # same edge is as likely until the last metre); 1 % committed to another location on the way; the
 # correct commitment came a median 5.2 s after the first input (most starts are 3-5 m out); a
 # change of mind reached the top of the belief in a median 1.79 s and the commitment in 2.29 s
-# (p90 7.7 s), 13 % of them within 2 s, all counted from the change instant, so including the
+# (p90 7.4 s), 14 % of them within 2 s, all counted from the change instant, so including the
 # user's 0.5 s reaction. The values before this sweep (beta 3.0, smoothing 0.5 s, commit dwell
 # 1 s, switch 0.45 for 0.5 s) gave 96 % / 65 % / 4 % / 5.7 s and a change of mind 2.22 s to the
 # top, 3.78 s to the commitment, none within 2 s. Figures marked "earlier sweep" come from the

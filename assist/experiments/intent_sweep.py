@@ -85,17 +85,11 @@ def configs(fixed: list[tuple[str, list]], grid: list[tuple[str, list]]) -> list
     return out
 
 
-def _step(pose, velocity, dt_s: float):
-    from common.geometry import Pose2D
-    return Pose2D(pose.x_m + velocity.v_mps * dt_s * math.cos(pose.yaw_rad),
-                  pose.y_m + velocity.v_mps * dt_s * math.sin(pose.yaw_rad), pose.yaw_rad + velocity.omega_radps * dt_s)
-
-
 def drive(places, start, spec, cfg, joystick, rng: np.random.Generator) -> list[tuple]:
     """One unassisted approach: [(t_s, top, committed, input)] at every joystick sample until the
     user is finished (or TIMEOUT_S)."""
     from assist.intent import initial_belief
-    from assist.joystick import is_input, to_velocity
+    from assist.joystick import is_input, to_velocity, unicycle_step
     from assist.users import SteeringUser
     user, b, pose, dt = SteeringUser(spec), initial_belief(places, cfg, joystick), start, 1.0 / joystick.rate_hz
     trace = []
@@ -106,7 +100,7 @@ def drive(places, start, spec, cfg, joystick, rng: np.random.Generator) -> list[
         trace.append((t, b.top, b.committed, is_input(s, joystick)))
         if user.finished(t):
             break
-        pose = _step(pose, to_velocity(s, joystick), dt)
+        pose = unicycle_step(pose, to_velocity(s, joystick), dt)
     return trace
 
 
