@@ -152,11 +152,13 @@ floor_clear_min_observed: 0.5
 # A location whose clear floor space is seen blocked (the chair cannot stand in front of it):
 # "keep" reports it with floor_clear false and confidence 0 (the ground truth scores the box alone,
 # assist/scoring.py; the closed loop drives only to locations not seen blocked); "keep_free" (default)
-# does so when its knee space was seen free (status free), and drops it, saying so in the refusals
-# (code floor_space_blocked), when its box was not seen either: nothing seen speaks for it, the floor
-# speaks against it, and no chair can approach to look. Measured over the 12 shipped scenes, every
-# viewpoint, 10 noisy frames (290 frames), against "drop": "keep" adds 33 true positives (20 seen free,
-# behind pulled-out chairs and walls; 13 unobserved) and 19 false positives, all unobserved boxes (2-16 %
-# seen) under the back edge of a desk against a wall, which a hidden modesty panel and pedestal block;
-# "keep_free" adds the 20 seen free and no false positive.
+# does so when what the camera saw of its knee space speaks for it: the box was seen free (status
+# free), or more of it was seen empty than lies hidden behind something standing beneath the top
+# (hidden_fraction < observed_fraction; the top's own shadow counts for neither). It drops the rest,
+# saying so in the refusals (code floor_space_blocked): the floor speaks against them, what hid them
+# may fill them, and no chair can approach to look. Measured over the 12 shipped scenes, every
+# viewpoint, 10 noisy frames (290 frames): "drop" 457 true positives, 0 false positives; "keep" 490 and
+# 19, all unobserved boxes (2-16 % seen) under the back edge of a desk against a wall, in the shadow of
+# its drawer pedestal (hidden 40-60 % of the box) and blocked by it and the modesty panel; "keep_free"
+# 490 and 0: the unobserved true positives it keeps (13) are round-table seats 23-25 % seen, 4-20 % hidden.
 floor_blocked: keep_free

@@ -16,8 +16,8 @@ from perception.edges import (EdgeGeom, TopGrid, circle_edge, edge_evidence, ext
                               rect_hough, rect_min_area, runs, uncontradicted, without_thin_strips)
 from perception.objects import ObjectAnchor, find_objects, nearest_edge_point
 from perception.rim_fit import refine_round_top
-from perception.safe_locations import (BoxContext, box_corners, count_along_edge, count_in_boxes, floor_clear,
-                                       free_intervals, observed_fraction, pack, placements, seat_spacing, support_at)
+from perception.safe_locations import (BoxContext, box_corners, box_evidence, count_along_edge, count_in_boxes, floor_clear,
+                                       free_intervals, pack, placements, seat_spacing, support_at)
 from perception.shape import classify, polygon_area
 from perception.surfaces import SurfacePatch
 from perception.types import DockingCandidate, Edge, Structure
@@ -46,7 +46,7 @@ def floor_top_m(chair: WheelchairConfig, cfg: PerceptionConfig) -> float:
 
 
 def _context(P, ranges, patch_index, height, view, scales: Scales, cfg: PerceptionConfig,
-             chair: WheelchairConfig) -> BoxContext:
+             chair: WheelchairConfig, hull_xy: np.ndarray | None = None) -> BoxContext:
     """The points that can fall in this structure's boxes or clear floor spaces: near it, between
     the floor and the seated user's head, not its own top."""
     patch_xy = P[patch_index, :2]
@@ -59,7 +59,7 @@ def _context(P, ranges, patch_index, height, view, scales: Scales, cfg: Percepti
     near = (x >= lo[0]) & (x <= hi[0]) & (y >= lo[1]) & (y <= hi[1]) & (P[:, 2] > z_lo) & (P[:, 2] < z_hi)
     near[patch_index] = False
     return BoxContext(P[near], ranges[near], height, scales.weight, scales.box_max, scales.floor_max, view,
-                      cfg, top).with_box_points()
+                      cfg, top, hull_xy=hull_xy).with_box_points()
 
 
 def _anchor_positions(anchors: list[ObjectAnchor], edges: list[EdgeGeom], cfg: PerceptionConfig) -> dict[int, list[float]]:
@@ -134,7 +134,7 @@ def dock_structure(sid: int, patch: SurfacePatch, P: np.ndarray, ranges: np.ndar
               else c | (u if sup * e.length_m >= cfg.box_width_m else False)
               for e, c, u, sup in zip(edges, confirmed, unseeable, support)]
     lap("edges")
-    ctx = _context(P, ranges, patch.index, H, view, scales, cfg, chair)
+    ctx = _context(P, ranges, patch.index, H, view, scales, cfg, chair, shape.hull)
     anchors = find_objects(P, patch, shape.hull, scales.object_min, cfg)
     anchor_s = _anchor_positions(anchors, edges, cfg)
     lap("objects")
@@ -184,7 +184,7 @@ def _candidate(sid: int, e: EdgeGeom, s: float, is_anchor: bool, ctx: BoxContext
                quality: float, cfg: PerceptionConfig, chair: WheelchairConfig) -> DockingCandidate:
     p, t, n = e.frame_at(s)
     cnt = int(count_in_boxes(ctx, p[None], t[None], n[None])[0])
-    obs = observed_fraction(ctx, p, t, n)
+    obs, hidden = box_evidence(ctx, p, t, n)
     sup = float(support_at(e, confirmed, np.array([s]), cfg.box_width_m)[0])
     loc = Pose2D(float(p[0]), float(p[1]), math.atan2(n[1], n[0]))
     floor = floor_clear(ctx, p, t, n)
@@ -192,7 +192,7 @@ def _candidate(sid: int, e: EdgeGeom, s: float, is_anchor: bool, ctx: BoxContext
         structure_id=sid, edge_index=e.index, location=loc, dock_pose=chair.dock_pose(loc),
         staging_pose=chair.staging_pose(loc), method="object" if is_anchor else "sequential",
         status="free" if obs >= cfg.free_min_observed_fraction else "unobserved",
-        confidence=confidence(obs, sup, quality, floor), observed_fraction=obs, edge_support=sup,
+        confidence=confidence(obs, sup, quality, floor), observed_fraction=obs, hidden_fraction=hidden, edge_support=sup,
         points_in_box=int(round(cnt * ctx.weight)), floor_clear=floor,
         box_corners=tuple(tuple(map(float, c)) for c in box_corners(p, t, n, cfg.box_width_m, cfg.box_depth_m)),
         arc_position_m=float(s))

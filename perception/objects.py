@@ -14,7 +14,7 @@ import numpy as np
 
 from perception.config import PerceptionConfig
 from perception.edges import EdgeGeom
-from perception.shape import convex_hull, follows_circle, hough_circle, outline_samples
+from perception.shape import convex_hull, follows_circle, hough_circle, inside_convex, outline_samples
 from perception.round_boundary import fit_circle_lsq
 from perception.surfaces import SurfacePatch, grid_labels
 
@@ -30,15 +30,6 @@ class ObjectAnchor:
     center_xy: tuple[float, float]
     radius_m: float
     n_points: int
-
-
-def inside_convex(poly: np.ndarray, xy: np.ndarray) -> np.ndarray:
-    """Points inside a counter-clockwise convex polygon."""
-    inside = np.ones(len(xy), bool)
-    for a, b in zip(poly, np.roll(poly, -1, axis=0)):
-        e = b - a
-        inside &= (e[0] * (xy[:, 1] - a[1]) - e[1] * (xy[:, 0] - a[0])) >= -1e-9
-    return inside
 
 
 def find_objects(P: np.ndarray, patch: SurfacePatch, hull: np.ndarray, min_points: float,

@@ -193,19 +193,20 @@ def perceive(points: np.ndarray, T_world_camera: np.ndarray | None, config: Perc
         candidates.extend(cands)
     blocked = [c for c in candidates if c.floor_clear is False]
     # The chair could not stand in front of these. "keep_free" reports those whose knee space was
-    # seen free (with floor_clear false); one whose box was not seen either has no evidence for it,
-    # concrete evidence against docking there, and cannot be approached to look: dropped.
-    dropped = {"drop": blocked, "keep_free": [c for c in blocked if c.status != "free"], "keep": []}[cfg.floor_blocked]
+    # seen free (with floor_clear false), and those not seen free of which more was seen empty than
+    # lies hidden behind something standing beneath the top. The rest have concrete evidence against
+    # docking there, little or none for it, and cannot be approached to look: dropped.
+    dropped = {"drop": blocked, "keep_free": [c for c in blocked if not _seen_for(c)], "keep": []}[cfg.floor_blocked]
     if dropped:
         candidates = [c for c in candidates if not any(c is d for d in dropped)]
-        where = "; ".join(f"({c.location.x_m:.2f}, {c.location.y_m:.2f}) heading "
-                          f"{math.degrees(c.location.yaw_rad):.0f} deg" for c in dropped)
-        what = "free knee space" if cfg.floor_blocked == "drop" else "knee space not seen (unobserved)"
+        what = ("free knee space" if cfg.floor_blocked == "drop" else
+                "knee space not seen free (and no more of it seen empty than lies hidden behind something "
+                "standing beneath the top)")
         refusals.append(Refusal(
             "floor_space_blocked",
             f"{len(dropped)} location(s) with {what} dropped: something stands in the clear floor space "
             f"in front of the edge, below {floor_top_m(chair, cfg):.2f} m, where the chair and its user would be: "
-            f"{where} (floor_blocked: keep in the perception config reports them with floor_clear false)",
+            f"{_where(dropped)} (floor_blocked: keep in the perception config reports them with floor_clear false)",
             tuple(c.location for c in dropped)))
     if view is None:
         refusals.append(Refusal("no_ray_information",
@@ -216,3 +217,14 @@ def perceive(points: np.ndarray, T_world_camera: np.ndarray | None, config: Perc
             f"{len(structures)} surface(s) at table height, but no seen edge has a free stretch as wide as "
             f"the box ({cfg.box_width_m:.3f} m) with nothing under it"))
     return result(structures, candidates, refusals)
+
+
+def _where(candidates) -> str:
+    return "; ".join(f"({c.location.x_m:.2f}, {c.location.y_m:.2f}) heading "
+                     f"{math.degrees(c.location.yaw_rad):.0f} deg" for c in candidates)
+
+
+def _seen_for(c) -> bool:
+    """What the camera saw of the box speaks for it: seen free, or more of it seen empty than
+    hidden behind something standing beneath the top (whose far side is unseen)."""
+    return c.status == "free" or c.hidden_fraction < c.observed_fraction

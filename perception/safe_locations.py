@@ -20,6 +20,7 @@ import numpy as np
 
 from perception.config import PerceptionConfig
 from perception.edges import EdgeGeom
+from perception.shape import inside_convex
 from perception.visibility import DepthView
 
 
@@ -39,6 +40,7 @@ class BoxContext:
     box_xy: np.ndarray | None = None   # xy of the points at box height (filled by `with_box_points`)
     floor_P: np.ndarray | None = None  # the points that may stand in a clear floor space, and their
     floor_tol: np.ndarray | None = None  # height tolerances (filled by `with_box_points`)
+    hull_xy: np.ndarray | None = None  # the top's counter-clockwise convex hull (what stands beneath it)
 
     def with_box_points(self) -> "BoxContext":
         zlo, zhi = self.box_z_range()
@@ -268,11 +270,33 @@ def box_samples(p: np.ndarray, t: np.ndarray, n: np.ndarray, cfg: PerceptionConf
 
 
 def observed_fraction(ctx: BoxContext, p, t, n) -> float:
+    return box_evidence(ctx, p, t, n)[0]
+
+
+def box_evidence(ctx: BoxContext, p, t, n) -> tuple[float, float]:
+    """(observed, hidden beneath the top): the fractions of the box volume that camera rays reached,
+    and that something standing beneath the top hid. A sample is hidden beneath the top when its pixel
+    measured a nearer surface that lies, along the ray, under the top's footprint (within the edge's
+    error, `face_band_m`) and below the top and its edge face: a pedestal, a panel, a leg or a
+    pushed-in chair seen in front of the box, whose far side the camera cannot see. The top itself
+    hides the space under it from a camera above it, which says nothing about what stands there."""
     if ctx.view is None:
-        return 0.0
-    S = box_samples(p, t, n, ctx.cfg)
-    r = np.linalg.norm(S - ctx.view.frame.t, axis=1)
-    return float(ctx.view.observed(S, ctx.cfg.height_tol(r)).mean())
+        return 0.0, 0.0
+    cfg = ctx.cfg
+    S = box_samples(p, t, n, cfg)
+    cam = ctx.view.frame.t
+    r = np.linalg.norm(S - cam, axis=1)
+    z, m = ctx.view.measured(S)
+    tol = cfg.height_tol(r)
+    with np.errstate(invalid="ignore"):
+        seen = np.isfinite(m) & (m >= z - tol)
+        hid = np.isfinite(m) & (m < z - tol) & (z > 1e-3)
+    if not hid.any() or ctx.hull_xy is None or len(ctx.hull_xy) < 3:
+        return float(seen.mean()), 0.0
+    O = cam + (S[hid] - cam) * (m[hid] / z[hid])[:, None]  # the surface that hid each sample
+    below_top = O[:, 2] < ctx.height_m - cfg.face_depth_m - cfg.height_tol(r[hid] * m[hid] / z[hid])
+    beneath = below_top & inside_convex(ctx.hull_xy, O[:, :2], cfg.face_band_m)
+    return float(seen.mean()), float(beneath.sum() / len(S))
 
 
 def floor_clear(ctx: BoxContext, p, t, n) -> bool | None:

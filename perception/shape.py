@@ -34,6 +34,18 @@ def convex_hull(xy: np.ndarray) -> np.ndarray:
     return h[::-1] if area2 < 0 else h
 
 
+def inside_convex(poly: np.ndarray, xy: np.ndarray, grow_m: float = 0.0) -> np.ndarray:
+    """Points inside a counter-clockwise convex polygon, its sides pushed out by `grow_m`."""
+    inside = np.ones(len(xy), bool)
+    for a, b in zip(poly, np.roll(poly, -1, axis=0)):
+        e = b - a
+        length = math.hypot(e[0], e[1])
+        if length < 1e-12:
+            continue
+        inside &= (e[0] * (xy[:, 1] - a[1]) - e[1] * (xy[:, 0] - a[0])) / length >= -grow_m - 1e-9
+    return inside
+
+
 def polygon_area(poly: np.ndarray) -> float:
     return 0.5 * abs(float(np.sum(poly[:, 0] * np.roll(poly[:, 1], -1) - np.roll(poly[:, 0], -1) * poly[:, 1])))
 

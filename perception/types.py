@@ -120,7 +120,9 @@ class DockingCandidate:
     rays did not reach it (no points block it, but it was not seen either: never silently safe).
     `floor_clear`: the ADA clear floor space in front of the edge (30 x 48 in, up to the seated
     user's head) seen free (True), seen blocked (False: the knee space may be free, but the chair
-    cannot stand in front of it; confidence 0) or not seen (None)."""
+    cannot stand in front of it; confidence 0) or not seen (None).
+    `hidden_fraction`: the share of the box volume hidden behind something standing beneath the top
+    (a pedestal, a panel, a leg or a pushed-in chair seen in front of it)."""
 
     structure_id: int
     edge_index: int
@@ -136,12 +138,14 @@ class DockingCandidate:
     floor_clear: bool | None
     box_corners: tuple[tuple[float, float], ...]
     arc_position_m: float = 0.0
+    hidden_fraction: float = 0.0
 
     def to_dict(self) -> dict:
         return {"structure_id": self.structure_id, "edge_index": self.edge_index,
                 "x_m": _r(self.location.x_m), "y_m": _r(self.location.y_m), "yaw_rad": _r(self.location.yaw_rad),
                 "method": self.method, "status": self.status, "confidence": _r(self.confidence, 3),
-                "observed_fraction": _r(self.observed_fraction, 3), "edge_support": _r(self.edge_support, 3),
+                "observed_fraction": _r(self.observed_fraction, 3),
+                "hidden_fraction": _r(self.hidden_fraction, 3), "edge_support": _r(self.edge_support, 3),
                 "points_in_box": self.points_in_box, "floor_clear": self.floor_clear,
                 "dock_pose": {k: _r(v) for k, v in self.dock_pose.to_dict().items()},
                 "staging_pose": {k: _r(v) for k, v in self.staging_pose.to_dict().items()},

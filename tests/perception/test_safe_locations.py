@@ -127,6 +127,61 @@ def test_unobserved_location_with_blocked_floor_space_is_dropped_by_keep_free(cf
     assert f"{len(far)} location(s) with knee space not seen" in refusal.message
 
 
+def _far_edge_behind(panel):
+    """A 1.2 m table seen from 1.4 m: the top hides all but the lowest fifth of the far edge's knee
+    space, and a chair 20 cm behind that edge stands in its clear floor space. `panel`: something
+    standing beneath the top between the two edges, hiding what was seen of the far box."""
+    import dataclasses
+    chair = S.Box(2.4 + 0.45, 0.0, 0.45, 0.45, 0.0, 0.9)
+    parts = S.rect_table(1.8, 0.0, 1.2, 1.2, leg=0.0) + [chair] + ([panel] if panel else [])
+    pts, T, _ = frame(parts, cam=(0.0, 0.0, 1.4, 0.0, 28.0), size=(640, 480))
+    out = {}
+    for mode in ("keep", "keep_free"):
+        res = perceive(pts, T, dataclasses.replace(CFG, floor_blocked=mode), rng=np.random.default_rng(0))
+        out[mode] = (res, [c for c in res.candidates if c.location.x_m > 2.2])
+    return out
+
+
+def test_keep_free_weighs_what_was_seen_of_an_unobserved_box_against_what_hid_it():
+    """Under the far edge the top hides most of the box from a camera above it: that says nothing
+    about what stands there (hidden_fraction 0), and the fifth seen empty speaks for the location,
+    so keep_free reports it (unobserved, floor_clear False, confidence 0). A panel standing beneath
+    the top in front of it hides that fifth: nothing seen speaks for it any more and keep_free drops
+    it, saying why; keep still reports it."""
+    open_ = _far_edge_behind(None)
+    _, (far,) = open_["keep_free"]
+    assert far.status == "unobserved" and far.floor_clear is False and far.confidence == 0.0
+    assert 0.0 < far.observed_fraction < CFG.free_min_observed_fraction and far.hidden_fraction == 0.0
+    assert open_["keep"][1] == [far]
+    behind = _far_edge_behind(S.Box(1.80, 0.0, 0.06, 1.0, 0.0, 0.71))
+    (kept,) = behind["keep"][1]
+    assert kept.observed_fraction <= 0.1 * far.observed_fraction
+    assert kept.hidden_fraction >= 0.9 * far.observed_fraction
+    res, dropped = behind["keep_free"]
+    assert dropped == []
+    (refusal,) = [r for r in res.refusals if r.code == "floor_space_blocked"]
+    assert "hidden behind something standing beneath the top" in refusal.message
+    assert refusal.locations == (kept.location,)
+
+
+@given(st.floats(0.1, 3.0), st.floats(0.1, 3.0), st.floats(0.0, 0.5), st.floats(-np.pi, np.pi),
+       st.lists(st.tuples(st.floats(-4.0, 4.0), st.floats(-4.0, 4.0)), min_size=1, max_size=30))
+@settings(max_examples=60, deadline=None)
+def test_inside_convex_grown_is_the_rectangle_grown_by_the_margin(a, b, grow, yaw, pts):
+    """A rectangle's sides pushed out by `grow`: a point is inside when its distance outside every
+    side is at most `grow` (checked in the rectangle's own frame), whatever the rectangle's turn."""
+    from perception.shape import inside_convex
+    c, s_ = math.cos(yaw), math.sin(yaw)
+    R = np.array([[c, -s_], [s_, c]])
+    poly = np.array([[-a, -b], [a, -b], [a, b], [-a, b]]) @ R.T   # counter-clockwise
+    xy = np.array(pts, float)
+    local = xy @ R
+    want_in = (np.abs(local[:, 0]) <= a + grow - 1e-7) & (np.abs(local[:, 1]) <= b + grow - 1e-7)
+    want_out = (np.abs(local[:, 0]) > a + grow + 1e-7) | (np.abs(local[:, 1]) > b + grow + 1e-7)
+    got = inside_convex(poly, xy, grow)
+    assert np.all(got[want_in]) and not np.any(got[want_out])
+
+
 def test_something_above_knee_height_behind_the_edge_blocks_the_floor_space(cfg):
     """A wall 5 cm behind a desk's far edge that the camera sees only above the top: nothing stands
     there below knee height, yet the seated user's torso would hit it (the Desk scene at 45 deg).
