@@ -156,8 +156,9 @@ floor_clear_min_observed: 0.5
 # free), or more of it was seen empty than lies hidden behind something standing beneath the top
 # (hidden_fraction < observed_fraction; the top's own shadow counts for neither). It drops the rest,
 # saying so in the refusals (code floor_space_blocked): the floor speaks against them, what hid them
-# may fill them, and no chair can approach to look. Measured over the 12 shipped scenes, every
-# viewpoint, 10 noisy frames (290 frames): "drop" 457 true positives, 0 false positives; "keep" 490 and
+# may fill them, and no chair can approach to look. Measured with `dockassist experiment
+# perception-scenes` (the 12 shipped scenes, every viewpoint, 10 noisy frames: 290 frames, seed 0):
+# "drop" 457 true positives, 0 false positives; "keep" 490 and
 # 19, all unobserved boxes (2-16 % seen) under the back edge of a desk against a wall, in the shadow of
 # its drawer pedestal (hidden 40-60 % of the box) and blocked by it and the modesty panel; "keep_free"
 # 490 and 0: the unobserved true positives it keeps (13) are round-table seats 23-25 % seen, 4-20 % hidden.

@@ -48,7 +48,7 @@ def register(sub):
     p.set_defaults(func=run)
 
 
-def _frame_row(scene, view, run, seed, method, judged, free, diag, pcfg) -> dict:
+def frame_row(scene, view, run, seed, method, judged, free, diag, pcfg) -> dict:
     from assist.scoring import floor_agreement
     s, res, f = judged.score, judged.result, free.score
     out_of_view = sum(1 for m in diag["missed_seats"] if m["edge_in_view"] < pcfg.min_edge_support)
@@ -181,7 +181,7 @@ def run(args) -> int:
                         judged = judge(frame, view, configs[m], chair, frame_rngs(*key)[1])
                         free = rescore(judged.result, view, judged.perceive_s, only_free=True)
                         diag = diagnosis(judged, view, configs[m])
-                        row = _frame_row(paper.scene, name, k, key[0], m, judged, free, diag, base_cfg)
+                        row = frame_row(paper.scene, name, k, key[0], m, judged, free, diag, base_cfg)
                         frames.append(row)
                         details.append({"scene": paper.scene, "view": name, "run": k, "method": m, **diag,
                                         "detections": [{"x_m": c.location.x_m, "y_m": c.location.y_m,
