@@ -25,9 +25,11 @@ def grid_of(obstacles, bounds=(0.0, 0.0, 8.0, 8.0), cfg=None) -> OccupancyGrid:
     return OccupancyGrid.from_polygons(obstacles, bounds, (cfg or CFG).grid)
 
 
-def brute_valid(grid: OccupancyGrid, chair: WheelchairConfig, x: float, y: float, yaw: float) -> bool:
+def brute_valid(grid: OccupancyGrid, chair: WheelchairConfig, x: float, y: float, yaw: float,
+                tol_m: float = -1e-9) -> bool:
     """Every occupied cell square against every body part reaching into its layer, with the separating-axis
-    test of common.geometry (touching counts as a collision)."""
+    test of common.geometry (touching counts as a collision; a positive `tol_m` lets overlaps that
+    small count as apart)."""
     res = grid.resolution_m
     for layer in ("low", "high"):
         z_from, z_to = grid.band(layer)
@@ -47,7 +49,7 @@ def brute_valid(grid: OccupancyGrid, chair: WheelchairConfig, x: float, y: float
             near = np.hypot(cx - px, cy - py) <= reach
             for qx, qy in zip(cx[near], cy[near]):
                 sq = oriented_box_corners((qx, qy), 0.0, res, res)
-                if polygons_overlap(rect, sq, tol_m=-1e-9):
+                if polygons_overlap(rect, sq, tol_m=tol_m):
                     return False
     return True
 

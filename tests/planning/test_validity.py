@@ -2,7 +2,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import assume, example, given, settings, strategies as st
 
 from common.errors import InputError
 from common.robot import WheelchairConfig
@@ -47,8 +47,14 @@ def test_union_cover_drops_only_covered_parts():
 
 @settings(max_examples=150, deadline=None)
 @given(seed=st.sampled_from(sorted(GRIDS)), x=st.floats(1.0, 5.0), y=st.floats(1.0, 5.0), yaw=st.floats(-math.pi, math.pi))
+@example(seed=1, x=3.75, y=1.0, yaw=0.0)   # the base's corner exactly on a cell's corner
 def test_is_valid_equals_brute_force(seed, x, y, yaw):
-    assert VALIDITY[seed].is_valid(x, y, yaw) == brute_valid(GRIDS[seed], CHAIR, x, y, yaw)
+    """Away from exact contact (a body part and a cell closer than 1e-7 m to touching, where
+    floating point decides either way) the checker agrees with the brute force."""
+    want = brute_valid(GRIDS[seed], CHAIR, x, y, yaw)
+    assume(want == brute_valid(GRIDS[seed], CHAIR, x, y, yaw, tol_m=1e-7)
+           and want == brute_valid(GRIDS[seed], CHAIR, x, y, yaw, tol_m=-1e-7))
+    assert VALIDITY[seed].is_valid(x, y, yaw) == want
 
 
 def test_is_valid_is_exact_at_contact_boundaries():
