@@ -269,10 +269,6 @@ def box_samples(p: np.ndarray, t: np.ndarray, n: np.ndarray, cfg: PerceptionConf
     return np.c_[xy, Z.reshape(-1)]
 
 
-def observed_fraction(ctx: BoxContext, p, t, n) -> float:
-    return box_evidence(ctx, p, t, n)[0]
-
-
 def box_evidence(ctx: BoxContext, p, t, n) -> tuple[float, float]:
     """(observed, hidden beneath the top): the fractions of the box volume that camera rays reached,
     and that something standing beneath the top hid. A sample is hidden beneath the top when its pixel
