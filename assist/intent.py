@@ -34,7 +34,7 @@ from typing import Sequence
 import numpy as np
 
 from assist.intent_config import IntentConfig
-from assist.intent_geometry import CostToGo, DockingTarget, Target, approach_cost, build_targets, match_targets
+from assist.intent_geometry import CostToGo, DockingTarget, Target, approach_cost, approach_guide, build_targets, match_targets
 from assist.joystick import JoystickConfig, JoystickSample, is_input, to_velocity, unicycle_step
 from common.errors import InputError
 from common.geometry import Pose2D
@@ -192,7 +192,24 @@ class Belief:
         v0 = np.array([m.cost(pose, t) for t in self.targets])
         v1 = np.array([m.cost(ahead, t) for t in self.targets])
         cap = cfg.max_evidence_nats_per_s
-        return np.clip(-cfg.beta_per_m * (v1 - v0) / cfg.horizon_s, -cap, cap)
+        rate = -cfg.beta_per_m * (v1 - v0) / cfg.horizon_s
+        if cfg.turn_toward_nats_per_s > 0:
+            rate = rate + self._turn_rates(pose, command)
+        return np.clip(rate, -cap, cap)
+
+    def _turn_rates(self, pose: Pose2D, command: JoystickSample) -> np.ndarray:
+        """Log-likelihood rate (nats/s, up to a common shift) of the command's turn under each
+        location: the turn times the turn toward the location, clip(gain * heading error). Unlike
+        the progress on the cost-to-go it needs no motion first, so a turn toward a location is
+        evidence for it at once. The heading error is the one the default cost steers by."""
+        cfg, js = self.model.config, self.model.joystick
+        err = np.array([approach_guide(pose, t, cfg.lookahead_m, cfg.corridor_m, cfg.clearance_m, cfg.heading_weight_m,
+                                       cfg.side_factor, cfg.smooth_m)[1] for t in self.targets])
+        turn = float(command.turn)
+        # The user turns on what they saw a reaction time ago: the error then, before the turn since.
+        toward = np.clip(cfg.turn_gain_per_rad * (err + turn * js.max_turn_radps * cfg.turn_lag_s), -1.0, 1.0)
+        r = cfg.turn_toward_nats_per_s * turn * toward
+        return r - r.mean()
 
     def _commitment(self) -> "Belief":
         """Commit when the top location has `commit_prob` and leads the second by `commit_margin`

@@ -91,6 +91,27 @@ belief:
   # Half the paper's box width (30 in): the least a table edge extends to each side of a
   # docking location, since the box was slid under it there.
   edge_half_extent_m: 0.381
+  # Turn evidence, which does not wait for progress (off: 0). The stick's (low-passed) turn times
+  # the turn toward each location, clip(turn_gain_per_rad * heading error), the error taken
+  # turn_lag_s back along the current turn, at turn_toward_nats_per_s per unit, is added to the
+  # location's rate before the cap, so a turn toward B raises B at once against A, lined up
+  # straight ahead. Measured at 2.5 (lag 0.15 s), 150 layouts, moderate user, against it off (top /
+  # committed at arrival, wrong, commit median, change of mind to top / commitment median, within
+  # 2 s, kept): 99 / 73 % against 97 / 66 %, wrong 2 % against 1 %, commit 5.47 against 5.18 s,
+  # change 1.34 / 1.92 s against 1.79 / 2.29 s, 52 % against 14 % within 2 s, kept 60 % against
+  # 79 %. With the model's gain half or twice the simulated users' 1.5 per rad (0.75 / 3.0) the
+  # change of mind still commits in 1.94 / 1.84 s, wrong 1 / 5 %. Steady and high users (100
+  # layouts): change committed in 1.70 s against 2.13 s and 3.35 against 4.08 s, wrong 1 / 3 %
+  # against 0 / 2 %, kept 90 / 51 % against 92 / 75 %. It stays off because the closed loop
+  # (`dockassist experiment intent`, seed 0) got worse where it matters: the steady user committed
+  # wrongly 0.75 times per assisted episode against 0.33, and the change of mind's commitment took a
+  # median 7.9 s against 2.7 s assisted (2 of 5 within 2 s against 1 of 5; 5 episodes).
+  # Tried and dropped: a second term penalising the misfit
+  # (turn - clip(gain * error))^2 committed sooner but wrongly in 6-12 % of episodes, and made the
+  # alternating-ambiguous-input test switch once.
+  turn_toward_nats_per_s: 0.0
+  turn_gain_per_rad: 1.5      # the steering users' (assist/users.py, every config/users/ file)
+  turn_lag_s: 0.15
   # Guards against runaway confidence. Tempering: no location gains or loses more than this
   # many nats per second (a straight run at full speed gives 0.8 m/s * 4.5 = 3.6).
   max_evidence_nats_per_s: 4.0
