@@ -138,6 +138,17 @@ def _summarise(method, frames, details, min_support: float) -> dict:
             "examples": examples}
 
 
+def output_dir(out: str | None) -> Path | None:
+    """The `--out` directory, created; an InputError naming it when it cannot be."""
+    if not out:
+        return None
+    try:
+        Path(out).mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise InputError(f"--out {out}: cannot create the directory ({e.strerror or e})") from None
+    return Path(out)
+
+
 def run(args) -> int:
     from assist.cli import emit_json
     from assist.experiments._table2_report import (PAPER_TABLE2, paper_summary, print_summary, print_table,
@@ -158,12 +169,7 @@ def run(args) -> int:
     chair = load_stage(WheelchairConfig, "wheelchair")
     camera = load_stage(CameraConfig, "camera")
     wanted = set(args.scenes or [r.scene for r in PAPER_TABLE2])
-    out_dir = Path(args.out) if args.out else None
-    if out_dir is not None:
-        try:
-            out_dir.mkdir(parents=True, exist_ok=True)
-        except OSError as e:
-            raise InputError(f"--out {out_dir}: cannot create the directory ({e.strerror or e})") from None
+    out_dir = output_dir(args.out)
 
     t0 = time.perf_counter()
     frames, details = [], []

@@ -13,7 +13,6 @@ from __future__ import annotations
 import sys
 import time
 from collections import Counter
-from pathlib import Path
 
 import numpy as np
 
@@ -43,7 +42,7 @@ def _views(scene) -> list[str]:
 def run(args) -> int:
     from assist.cli import emit_json
     from assist.experiments._table2_report import precision_recall, write_csv
-    from assist.experiments.paper_table2 import frame_row
+    from assist.experiments.paper_table2 import frame_row, output_dir
     from assist.perceive_scene import diagnosis, frame_rngs, judge, noise_key, rescore, scene_view
     from common.config import load_stage
     from common.robot import CameraConfig, WheelchairConfig
@@ -57,12 +56,7 @@ def run(args) -> int:
     pcfg = load_perception_config(args.config)
     chair = load_stage(WheelchairConfig, "wheelchair")
     camera = load_stage(CameraConfig, "camera")
-    out_dir = Path(args.out) if args.out else None
-    if out_dir is not None:
-        try:
-            out_dir.mkdir(parents=True, exist_ok=True)
-        except OSError as e:
-            raise InputError(f"--out {out_dir}: cannot create the directory ({e.strerror or e})") from None
+    out_dir = output_dir(args.out)
 
     t0 = time.perf_counter()
     frames, fp_reasons, fn_reasons = [], Counter(), Counter()
