@@ -261,7 +261,8 @@ class Belief:
             return self
         cfg = self.model.config
         fresh = _empty(self.model, new, self.t_s)
-        match = match_targets(self.targets, new, cfg.match_distance_m, math.radians(cfg.match_heading_deg))
+        match = match_targets(self.targets, new, cfg.match_distance_m, math.radians(cfg.match_heading_deg),
+                              cfg.match_along_edge_m)
         old_p, prior_new = self.posterior, fresh.prior
         flat = np.array([old_p[i] if i is not None else prior_new[j] for j, i in enumerate(match)])
         if flat.size == 0:

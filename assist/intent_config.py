@@ -29,7 +29,7 @@ class IntentConfig:
     smooth_m: float = param(0.1, ge=0.0, le=1.0, doc="default cost: offsets from the approach line are rounded off over this")
     clearance_m: float = param(0.35, ge=0.0, le=2.0, doc="default cost: how far routes keep from the ends of a table edge")
     edge_half_extent_m: float = param(0.381, gt=0.0, le=5.0, doc="known table edge to each side of a location (half the box)")
-    turn_toward_nats_per_s: float = param(0.0, ge=0.0, le=100.0, doc="turn evidence: nats per second a full turn of "
+    turn_toward_nats_per_s: float = param(2.5, ge=0.0, le=100.0, doc="turn evidence: nats per second a full turn of "
                                           "the stick toward a location's bearing gives it (0: off, the default)")
     turn_gain_per_rad: float = param(1.5, gt=0.0, le=20.0, doc="turn evidence: turn deflection toward a location per "
                                      "radian of heading error, saturating at full deflection")
@@ -49,6 +49,8 @@ class IntentConfig:
     release_dwell_s: float = param(2.0, ge=0.0, doc="how long without information before the commitment is dropped")
     match_distance_m: float = param(0.30, gt=0.0, doc="carry-over gate: location moved at most this far between frames")
     match_heading_deg: float = param(20.0, gt=0.0, le=180.0, doc="carry-over gate: approach heading turned at most this much")
+    match_along_edge_m: float = param(0.30, gt=0.0, le=5.0, doc="carry-over gate: a location slid at most this far "
+                                      "along its table edge (the gate across the edge stays match_distance_m)")
 
     def check(self):
         if self.switch_margin <= self.commit_margin:

@@ -17,6 +17,7 @@ from typing import Callable, Protocol, Sequence
 
 import numpy as np
 
+from common.assignment import min_cost_matching
 from common.errors import InputError
 from common.geometry import Pose2D, angle_diff
 
@@ -176,20 +177,31 @@ def approach_cost(pose: Pose2D, target: Target, heading_weight_m: float = 0.7, l
     return dist + heading_weight_m * (1.0 - math.cos(err))
 
 
-def match_targets(old: Sequence[Target], new: Sequence[Target], distance_m: float, heading_rad: float) -> list[int | None]:
-    """For each new target, the old one it continues (or None): nearest first, one to one, within
-    `distance_m` of the location and `heading_rad` of its approach heading."""
-    pairs = []
+def match_targets(old: Sequence[Target], new: Sequence[Target], distance_m: float, heading_rad: float,
+                  along_edge_m: float | None = None) -> list[int | None]:
+    """For each new target, the old one it continues (or None): one to one, as many as the gates
+    allow and, among those, the closest matching as a whole. A pair is allowed when the approach
+    heading turned at most `heading_rad` and the location moved at most `distance_m`; with
+    `along_edge_m`, a move along the old location's edge may be up to that long (a move across it
+    still at most `distance_m`), since perception spreads its boxes over the part of a long edge it
+    sees, and they slide along the edge as that part changes."""
+    cost = np.full((len(new), len(old)), np.inf)
     for j, n in enumerate(new):
         for i, o in enumerate(old):
-            d = float(np.hypot(*(n.location.xy - o.location.xy)))
             h = abs(angle_diff(n.location.yaw_rad, o.location.yaw_rad))
-            if d <= distance_m and h <= heading_rad:
-                pairs.append((d / distance_m + h / heading_rad, j, i))
+            if h > heading_rad:
+                continue
+            d = n.location.xy - o.location.xy
+            if along_edge_m is None:
+                r = float(np.hypot(*d))
+                if r <= distance_m:
+                    cost[j, i] = r / distance_m + h / heading_rad
+                continue
+            u = o.location.heading
+            across, along = abs(float(d @ u)), abs(float(d[1] * u[0] - d[0] * u[1]))
+            if across <= distance_m and along <= along_edge_m:
+                cost[j, i] = across / distance_m + along / along_edge_m + h / heading_rad
     out: list[int | None] = [None] * len(new)
-    used: set[int] = set()
-    for _, j, i in sorted(pairs):
-        if out[j] is None and i not in used:
-            out[j] = i
-            used.add(i)
+    for j, i in min_cost_matching(cost):
+        out[j] = i
     return out

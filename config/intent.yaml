@@ -109,7 +109,7 @@ belief:
   # Tried and dropped: a second term penalising the misfit
   # (turn - clip(gain * error))^2 committed sooner but wrongly in 6-12 % of episodes, and made the
   # alternating-ambiguous-input test switch once.
-  turn_toward_nats_per_s: 0.0
+  turn_toward_nats_per_s: 2.5
   turn_gain_per_rad: 1.5      # the steering users' (assist/users.py, every config/users/ file)
   turn_lag_s: 0.15
   # Guards against runaway confidence. Tempering: no location gains or loses more than this
@@ -150,6 +150,15 @@ belief:
   # from a moving chair drifts by more).
   match_distance_m: 0.30
   match_heading_deg: 20.0
+  # Along its table edge a location may be allowed to slide further: perception spreads its boxes
+  # evenly over the part of a free edge it sees, and as the chair nears a long edge that part
+  # shrinks, so the boxes slide (workbench: 0.37-0.51 m between frames 0.5 s apart, places 0.99 m
+  # apart). The frames are matched as a whole (common/assignment.py), so a row that slides keeps
+  # its order. Measured in the closed loop (seed 0): one box width (0.762) let workbench's change
+  # of mind keep its commitment through a slide (commitment 2.1 s after the change instead of
+  # 3.4 s, 2 seeds, turn evidence off), but the moderate user's seat there went to its neighbour
+  # when the row did not slide as one (kept at 0.30), so the gate along the edge is the plain one.
+  match_along_edge_m: 0.30
 
 shared_control:
   # Policy blending (Dragan & Srinivasa 2013): u = (1 - alpha) u_user + alpha u_robot.

@@ -10,12 +10,13 @@ Design (one start and one target per scene, the same for every user):
 - Each user kind (the LEVELS table) runs assisted and unassisted with the same seed, so both
   see the same sensor noise and the same joystick noise draws.
 - Change of mind (scenes whose first frame shows at least two seats): `config/users/change_mind.yaml`
-  heads for the target, then for the seat of the frame nearest it. The change instant is tied to
-  the system's own timing: a pilot run of the same user without the change (same seed, assisted)
-  shows when the belief committed to the first seat and when the chair came to rest; the change
-  comes CHANGE_AFTER_COMMIT_S after that commitment (at most halfway to rest), so the system has
-  to undo a commitment while the chair is still on its way (the file's 5 s lies after the end of
-  most approaches). The pilot is not counted.
+  heads for the target, then for the seat of the frame nearest it; `--change-runs N` times per
+  scene, the first with the scene's target and each further run with a target and noise of its
+  own. The change instant is tied to the system's own timing: a pilot run of the same user
+  without the change (same seed, assisted) shows when the belief committed to the first seat and
+  when the chair came to rest; the change comes CHANGE_AFTER_COMMIT_S after that commitment (at
+  most halfway to rest), so the system has to undo a commitment while the chair is still on its
+  way (the file's 5 s lies after the end of most approaches). The pilot is not counted.
 Per-episode seeds are derived from --seed, the scene and the user kind.
 """
 
@@ -61,6 +62,8 @@ CHANGE_KIND = "change_mind"
 # chair is still far enough out that the camera sees both seats (close to the table it sees only
 # the seat ahead, and the belief holds perceived locations only).
 CHANGE_AFTER_COMMIT_S = 1.0
+# Change-of-mind episodes per scene: one per scene left the median to 5 or 6 episodes.
+CHANGE_RUNS = 3
 # "A change of mind followed within 2 s" (issue #6, targets).
 FOLLOW_WITHIN_S = 2.0
 # --quick: one scene with two seats in view and the moderate user, the change of mind included.
@@ -76,12 +79,32 @@ def register(sub):
                    help=f"user noise levels to run, of {', '.join(LEVEL_NAMES)} (default all; --quick: moderate)")
     p.add_argument("--no-change-of-mind", dest="change_of_mind", action="store_false",
                    help="skip the change-of-mind user")
+    p.add_argument("--change-runs", type=int, metavar="N",
+                   help=f"change-of-mind episodes per scene, each with its own target and noise (default {CHANGE_RUNS}; "
+                        "--quick: 1)")
+    p.add_argument("--set", nargs="+", metavar="FIELD=VALUE", dest="belief_set",
+                   help="replace belief fields of config/intent.yaml, e.g. --set turn_toward_nats_per_s=2.5")
     p.add_argument("--seed", type=int, default=0, help="base seed of every episode (default 0)")
     p.add_argument("--quick", action="store_true",
                    help=f"a handful of episodes: scene {', '.join(QUICK_SCENES)} unless --scenes, level moderate unless --noise")
     p.add_argument("--out", metavar="DIR", help="write episodes.csv, beliefs.csv and PNG plots here")
     p.add_argument("--json", action="store_true", help="print one JSON document on stdout")
     p.set_defaults(func=run)
+
+
+def belief_settings(items: list[str] | None):
+    """config/intent.yaml with the `--set FIELD=VALUE` belief fields replaced, validated."""
+    from assist.intent_config import IntentConfig, load_intent_config
+    from common.config import from_dict, to_dict
+    stage = load_intent_config()
+    over = belief_overrides(items)
+    return dataclasses.replace(stage, belief=from_dict(IntentConfig, to_dict(stage.belief) | over)) if over else stage
+
+
+def belief_overrides(items: list[str] | None) -> dict:
+    """{field: value} of `--set FIELD=VALUE` words, each checked against the belief config."""
+    from assist.experiments.intent_sweep import configs, parse_settings
+    return configs(parse_settings(items, grid=False), [])[0]
 
 
 def episode_seed(base: int, *keys: str) -> int:
@@ -241,6 +264,11 @@ def run(args) -> int:
 
     if args.seed < 0:
         raise InputError(f"--seed {args.seed}: the seed must be a whole number >= 0")
+    if args.change_runs is None:
+        args.change_runs = 1 if args.quick else CHANGE_RUNS
+    if args.change_runs < 0:
+        raise InputError(f"--change-runs {args.change_runs}: the number of runs must be a whole number >= 0")
+    intent = belief_settings(args.belief_set)
     out_dir = _out_dir(args.out)
     names = args.scenes or (list(QUICK_SCENES) if args.quick else shipped_scenes())
     scenes = [load_scene(n) for n in names]  # a bad name fails here, before any episode
@@ -277,27 +305,39 @@ def run(args) -> int:
                     "change_planned_s": None}
             for assisted in (True, False):
                 record(lv.name, meta, run_shared_episode(scene, aimed_at(users[lv.name], target), start=pose, seed=seed,
-                                                         assisted=assisted, stack=stack))
+                                                         assisted=assisted, stack=stack, intent=intent))
         if change_spec is None or len(seen) < 2:
             continue
-        second = neighbour(truth, target, [s for s in seen if s != target.id])
-        seed = episode_seed(args.seed, scene.name, CHANGE_KIND)
-        pilot = run_shared_episode(scene, changing_user(change_spec, target, second, None), start=pose, seed=seed,
-                                   assisted=True, stack=stack)
-        at_s = change_instant(pilot.belief_trace, target.id, pilot.duration_s, pilot.outcome)
-        setup.update(second_seat=second.id, change_at_s=at_s,
-                     pilot={"outcome": pilot.outcome, "duration_s": pilot.duration_s, "wall_s": pilot.wall_s})
-        print(f"[intent] {scene.name:30s} pilot without the change: {pilot.outcome}, rest at {pilot.duration_s:.1f} s; "
-              f"change of mind {target.id} -> {second.id} at {at_s:.1f} s", file=sys.stderr, flush=True)
-        meta = {"scene": scene.name, "start": start, "seed": seed, "target_seat": target.id, "second_seat": second.id,
-                "change_planned_s": at_s}
-        for assisted in (True, False):
-            record(CHANGE_KIND, meta, run_shared_episode(scene, changing_user(change_spec, target, second, at_s),
-                                                         start=pose, seed=seed, assisted=assisted, stack=stack))
+        setup["changes"] = []
+        for run_k in range(args.change_runs):
+            # The first run keeps the scene's target and seed as they were before runs were counted.
+            extra = () if run_k == 0 else (str(run_k),)
+            first = target if run_k == 0 else truth.seat(str(np.random.default_rng(
+                episode_seed(args.seed, scene.name, "target", *extra)).choice(seen)))
+            second = neighbour(truth, first, [s for s in seen if s != first.id])
+            seed = episode_seed(args.seed, scene.name, CHANGE_KIND, *extra)
+            pilot = run_shared_episode(scene, changing_user(change_spec, first, second, None), start=pose, seed=seed,
+                                       assisted=True, stack=stack, intent=intent)
+            at_s = change_instant(pilot.belief_trace, first.id, pilot.duration_s, pilot.outcome)
+            if run_k == 0:
+                setup.update(second_seat=second.id, change_at_s=at_s, pilot=dict(outcome=pilot.outcome,
+                             duration_s=pilot.duration_s, wall_s=pilot.wall_s))
+            setup["changes"].append({"target_seat": first.id, "second_seat": second.id, "change_at_s": at_s, "seed": seed,
+                                     "pilot": {"outcome": pilot.outcome, "duration_s": pilot.duration_s,
+                                               "wall_s": pilot.wall_s}})
+            print(f"[intent] {scene.name:30s} pilot without the change: {pilot.outcome}, rest at {pilot.duration_s:.1f} s; "
+                  f"change of mind {first.id} -> {second.id} at {at_s:.1f} s", file=sys.stderr, flush=True)
+            meta = {"scene": scene.name, "start": start, "seed": seed, "target_seat": first.id, "second_seat": second.id,
+                    "change_planned_s": at_s}
+            for assisted in (True, False):
+                record(CHANGE_KIND, meta, run_shared_episode(scene, changing_user(change_spec, first, second, at_s),
+                                                             start=pose, seed=seed, assisted=assisted, stack=stack,
+                                                             intent=intent))
     if not rows:
         raise InputError("no episode ran: no scene showed a seat from any of its starts")
     kinds = [lv.name for lv in levels] + ([CHANGE_KIND] if any(r["kind"] == CHANGE_KIND for r in rows) else [])
-    doc = {"experiment": "intent", "seed": args.seed, "quick": args.quick,
+    doc = {"experiment": "intent", "seed": args.seed, "quick": args.quick, "change_runs": args.change_runs,
+           "belief_set": belief_overrides(args.belief_set),
            "users": {**{lv.name: {"doc": lv.doc, "spec": to_dict(users[lv.name])} for lv in levels},
                      **({CHANGE_KIND: {"doc": "config/users/change_mind.yaml, retargeted; change halfway through the "
                                               "approach (see setups)", "spec": to_dict(change_spec)}}

@@ -3,6 +3,7 @@ long format and plot series, and one small real run (2 episodes) writing CSV and
 
 from __future__ import annotations
 
+import dataclasses
 import contextlib
 import csv
 import io
@@ -223,6 +224,9 @@ def test_real_run_pictures(small_run):
 @pytest.mark.parametrize("args, message", [
     (["--seed", "-1"], "--seed -1"),
     (["--scenes", "no_such_scene"], "no_such_scene"),
+    (["--change-runs", "-2"], "--change-runs -2"),
+    (["--set", "beta=4"], "no belief field 'beta'"),
+    (["--set", "switch_margin=0.1"], "switch_margin"),        # below commit_margin: refused by its field
 ])
 def test_bad_input_is_one_line_and_exit_2(capsys, args, message):
     code = main(["experiment", "intent", *args])
@@ -236,3 +240,13 @@ def test_out_that_is_a_file_is_refused(capsys, tmp_path):
     code = main(["experiment", "intent", "--out", str(f)])
     err = capsys.readouterr().err
     assert code == 2 and "is a file" in err and "[intent]" not in err
+
+
+def test_set_replaces_only_the_named_belief_fields():
+    from assist.experiments.intent import belief_settings
+    from assist.intent_config import load_intent_config
+    base, got = load_intent_config(), belief_settings(["turn_toward_nats_per_s=2.5", "switch_dwell_s=0.3"])
+    assert got.belief.turn_toward_nats_per_s == 2.5 and got.belief.switch_dwell_s == 0.3
+    assert dataclasses.replace(got.belief, turn_toward_nats_per_s=base.belief.turn_toward_nats_per_s,
+                               switch_dwell_s=base.belief.switch_dwell_s) == base.belief
+    assert got.shared_control == base.shared_control and belief_settings(None) == base

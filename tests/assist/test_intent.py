@@ -376,3 +376,36 @@ def test_shipped_config_matches_the_code_defaults():
     # The tests build beliefs with the defaults; they must be what config/intent.yaml ships.
     from assist.intent_config import IntentStageConfig
     assert load_intent_config() == IntentStageConfig()
+
+
+def test_carry_over_follows_a_row_of_places_sliding_along_its_edge():
+    # Perception spreads its boxes over the part of a long edge it sees: two places 0.99 m apart
+    # both slide 0.45-0.51 m between frames. With the gate along the edge a box width, each keeps
+    # its probability and the commitment stays (with the plain 0.30 m gate neither would match).
+    row = [cand(-0.12, -0.38, math.pi / 2, "bench"), cand(0.64, -0.38, math.pi / 2, "bench")]
+    b = initial_belief(row, IntentConfig(match_along_edge_m=0.762))
+    b = dataclasses.replace(b, log_p_location=np.log(np.array([0.84, 0.16])), committed=1)
+    slid = [cand(-0.63, -0.38, math.pi / 2, "bench"), cand(0.19, -0.38, math.pi / 2, "bench")]
+    c = b.with_candidates(slid)
+    assert c.posterior == pytest.approx([0.84, 0.16])
+    assert c.committed == 1
+    plain = initial_belief(row, IntentConfig(match_along_edge_m=0.30))
+    plain = dataclasses.replace(plain, log_p_location=np.log(np.array([0.84, 0.16])), committed=1)
+    lost = plain.with_candidates(slid)
+    assert lost.posterior == pytest.approx([0.5, 0.5]) and lost.committed is None
+    # Across the edge the gate stays the 0.30 m one: a place 0.45 m deeper is another place.
+    deeper = [cand(-0.12, 0.07, math.pi / 2, "bench"), cand(0.64, -0.38, math.pi / 2, "bench")]
+    d = b.with_candidates(deeper)
+    assert d.posterior == pytest.approx([0.5 / 0.66, 0.16 / 0.66])      # the prior's share, renormalised
+    assert d.committed == 1
+
+
+def test_match_targets_slides_along_an_edge_up_to_its_gate():
+    o = [Target(Pose2D(0, 0, math.pi / 2), Pose2D(0, -1, math.pi / 2), "a")]
+    along = [Target(Pose2D(0.7, 0.02, math.pi / 2), Pose2D(0.7, -1, math.pi / 2), "a")]
+    assert match_targets(o, along, 0.3, math.radians(20)) == [None]            # plain gate: too far
+    assert match_targets(o, along, 0.3, math.radians(20), 0.762) == [0]        # along the edge: the same place
+    too_far = [Target(Pose2D(0.8, 0.0, math.pi / 2), Pose2D(0.8, -1, math.pi / 2), "a")]
+    across = [Target(Pose2D(0.0, 0.35, math.pi / 2), Pose2D(0.0, -0.65, math.pi / 2), "a")]
+    assert match_targets(o, too_far, 0.3, math.radians(20), 0.762) == [None]
+    assert match_targets(o, across, 0.3, math.radians(20), 0.762) == [None]

@@ -21,7 +21,7 @@ from intent_fixtures import cand
 JC = JoystickConfig()
 DT = 1.0 / JC.rate_hz
 ORIGIN = Pose2D(0.0, 0.0, 0.0)
-OFF = IntentConfig()
+OFF = IntentConfig(turn_toward_nats_per_s=0.0)
 ON = dataclasses.replace(OFF, turn_toward_nats_per_s=2.5)
 
 
