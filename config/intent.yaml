@@ -7,12 +7,13 @@
 # 2.5-5 m away on the approach side of its target), the moderate user (noise 0.15, a 5 Hz tremor of
 # 0.1, 0.5 s reaction) on a unicycle chair at 50 Hz, each layout driven straight and again with a
 # change of mind 1 s after the commitment. With the values below: the target was on top of the
-# belief when the user stopped in 97 % of episodes and committed in 66 % (mostly a neighbour on the
-# same edge is as likely until the last metre); 1 % committed to another location on the way; the
-# correct commitment came a median 5.2 s after the first input (most starts are 3-5 m out); a
-# change of mind reached the top of the belief in a median 1.79 s and the commitment in 2.29 s
-# (p90 7.4 s), 14 % of them within 2 s, all counted from the change instant, so including the
-# user's 0.5 s reaction. The values before this sweep (beta 3.0, smoothing 0.5 s, commit dwell
+# belief when the user stopped in 99 % of episodes and committed in 73 % (mostly a neighbour on the
+# same edge is as likely until the last metre); 2 % committed to another location on the way; the
+# correct commitment came a median 5.5 s after the first input (most starts are 3-5 m out); a
+# change of mind reached the top of the belief in a median 1.34 s and the commitment in 1.92 s
+# (p90 6.7 s), 52 % of them within 2 s, all counted from the change instant, so including the
+# user's 0.5 s reaction. Without the turn evidence (turn_toward_nats_per_s 0): 97 % / 66 %, 1 %,
+# 5.2 s, 1.79 / 2.29 s (p90 7.4 s), 14 %. The values before this sweep (beta 3.0, smoothing 0.5 s, commit dwell
 # 1 s, switch 0.45 for 0.5 s) gave 96 % / 65 % / 4 % / 5.7 s and a change of mind 2.22 s to the
 # top, 3.78 s to the commitment, none within 2 s. Figures marked "earlier sweep" come from the
 # first version of that sweep (the steer user with noise 0.1) and were not re-run.
@@ -102,10 +103,13 @@ belief:
   # 79 %. With the model's gain half or twice the simulated users' 1.5 per rad (0.75 / 3.0) the
   # change of mind still commits in 1.94 / 1.84 s, wrong 1 / 5 %. Steady and high users (100
   # layouts): change committed in 1.70 s against 2.13 s and 3.35 against 4.08 s, wrong 1 / 3 %
-  # against 0 / 2 %, kept 90 / 51 % against 92 / 75 %. It stays off because the closed loop
-  # (`dockassist experiment intent`, seed 0) got worse where it matters: the steady user committed
-  # wrongly 0.75 times per assisted episode against 0.33, and the change of mind's commitment took a
-  # median 7.9 s against 2.7 s assisted (2 of 5 within 2 s against 1 of 5; 5 episodes).
+  # against 0 / 2 %, kept 90 / 51 % against 92 / 75 %. In the closed loop (`dockassist experiment
+  # intent`, seed 0, 108 episodes, frames matched as a whole) against 0: a change of mind committed
+  # a median 1.7 s after the change with assistance (10 of 16 within 2 s) against 3.1 s (4 of 16);
+  # the moderate user's seat inferred in 12 of 12 against 11 of 12, wrong 0.25 against 0.42 per
+  # assisted episode; the steady user wrong 0.50 either way; the assisted change of mind docked in
+  # 56 % against 67 %. (A closed loop on older code with one change-of-mind episode per scene,
+  # 5 episodes, had found it slower; superseded by this run.)
   # Tried and dropped: a second term penalising the misfit
   # (turn - clip(gain * error))^2 committed sooner but wrongly in 6-12 % of episodes, and made the
   # alternating-ambiguous-input test switch once.
