@@ -75,10 +75,14 @@ def register(sub):
     p = sub.add_parser("intent", help="intent inference and shared control with simulated users of increasing noise",
                        description=__doc__.split("\n\n")[0])
     p.add_argument("--scenes", nargs="+", metavar="NAME", help="scene names (default: every shipped scene)")
-    p.add_argument("--noise", nargs="+", metavar="LEVEL", choices=LEVEL_NAMES,
-                   help=f"user noise levels to run, of {', '.join(LEVEL_NAMES)} (default all; --quick: moderate)")
+    p.add_argument("--noise", nargs="*", metavar="LEVEL", choices=LEVEL_NAMES,
+                   help=f"user noise levels to run, of {', '.join(LEVEL_NAMES)} (default all; --quick: moderate; "
+                        "no level: the change-of-mind user alone)")
     p.add_argument("--no-change-of-mind", dest="change_of_mind", action="store_false",
                    help="skip the change-of-mind user")
+    p.add_argument("--change-noise", metavar="LEVEL", choices=LEVEL_NAMES,
+                   help=f"the change-of-mind user steers with this level's noise, tremor and reaction, of "
+                        f"{', '.join(LEVEL_NAMES)} (default: config/users/{CHANGE_USER}.yaml as it is)")
     p.add_argument("--change-runs", type=int, metavar="N",
                    help=f"change-of-mind episodes per scene, each with its own target and noise (default {CHANGE_RUNS}; "
                         "--quick: 1)")
@@ -117,6 +121,15 @@ def level_user(level: NoiseLevel):
     from assist.users import load_user
     spec = load_user(level.base_user)
     return dataclasses.replace(spec, description=level.doc, **dict(level.overrides))
+
+
+def change_user(level_name: str | None):
+    """config/users/change_mind.yaml, or the steering user of a noise level, who then changes their mind
+    (the targets and the change instant are set per episode)."""
+    from assist.users import load_user
+    if level_name is None:
+        return load_user(CHANGE_USER)
+    return level_user(next(lv for lv in LEVELS if lv.name == level_name))
 
 
 def aimed_at(spec, seat):
@@ -272,10 +285,10 @@ def run(args) -> int:
     out_dir = _out_dir(args.out)
     names = args.scenes or (list(QUICK_SCENES) if args.quick else shipped_scenes())
     scenes = [load_scene(n) for n in names]  # a bad name fails here, before any episode
-    wanted = args.noise or (list(QUICK_LEVELS) if args.quick else list(LEVEL_NAMES))
+    wanted = args.noise if args.noise is not None else (list(QUICK_LEVELS) if args.quick else list(LEVEL_NAMES))
     levels = [lv for lv in LEVELS if lv.name in wanted]
     users = {lv.name: level_user(lv) for lv in levels}
-    change_spec = load_user(CHANGE_USER) if args.change_of_mind else None
+    change_spec = change_user(args.change_noise) if args.change_of_mind else None
     stack = load_stack()
     t0 = time.perf_counter()
     rows, beliefs, setups, results = [], [], [], []
@@ -337,10 +350,11 @@ def run(args) -> int:
         raise InputError("no episode ran: no scene showed a seat from any of its starts")
     kinds = [lv.name for lv in levels] + ([CHANGE_KIND] if any(r["kind"] == CHANGE_KIND for r in rows) else [])
     doc = {"experiment": "intent", "seed": args.seed, "quick": args.quick, "change_runs": args.change_runs,
-           "belief_set": belief_overrides(args.belief_set),
+           "belief_set": belief_overrides(args.belief_set), "change_noise": args.change_noise,
            "users": {**{lv.name: {"doc": lv.doc, "spec": to_dict(users[lv.name])} for lv in levels},
-                     **({CHANGE_KIND: {"doc": "config/users/change_mind.yaml, retargeted; change halfway through the "
-                                              "approach (see setups)", "spec": to_dict(change_spec)}}
+                     **({CHANGE_KIND: {"doc": (f"config/users/{CHANGE_USER}.yaml" if args.change_noise is None else
+                                               f"the {args.change_noise} user") + ", retargeted; change halfway "
+                                              "through the approach (see setups)", "spec": to_dict(change_spec)}}
                         if change_spec is not None else {})},
            "follow_within_s": FOLLOW_WITHIN_S, "setups": setups, **summarise_all(rows, kinds, FOLLOW_WITHIN_S),
            "wall_s": time.perf_counter() - t0, "episodes": rows, "files": []}

@@ -250,3 +250,18 @@ def test_set_replaces_only_the_named_belief_fields():
     assert dataclasses.replace(got.belief, turn_toward_nats_per_s=base.belief.turn_toward_nats_per_s,
                                switch_dwell_s=base.belief.switch_dwell_s) == base.belief
     assert got.shared_control == base.shared_control and belief_settings(None) == base
+
+
+def test_change_noise_gives_the_change_of_mind_user_a_levels_steering():
+    from assist.experiments.intent import CHANGE_USER, change_user, level_user
+    from assist.users import load_user
+    assert change_user(None) == load_user(CHANGE_USER)
+    moderate = change_user("moderate")
+    assert moderate == level_user(next(lv for lv in LEVELS if lv.name == "moderate"))
+    assert moderate.noise_std == 0.15 and moderate.tremor_amplitude == 0.1
+
+
+def test_no_level_and_no_change_of_mind_is_refused(capsys):
+    code = main(["experiment", "intent", "--noise", "--no-change-of-mind", "--scenes", "desk"])
+    err = capsys.readouterr().err
+    assert code == 2 and "no episode ran" in err
