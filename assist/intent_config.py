@@ -30,7 +30,7 @@ class IntentConfig:
     clearance_m: float = param(0.35, ge=0.0, le=2.0, doc="default cost: how far routes keep from the ends of a table edge")
     edge_half_extent_m: float = param(0.381, gt=0.0, le=5.0, doc="known table edge to each side of a location (half the box)")
     turn_toward_nats_per_s: float = param(2.5, ge=0.0, le=100.0, doc="turn evidence: nats per second a full turn of "
-                                          "the stick toward a location's bearing gives it (0: off, the default)")
+                                          "the stick toward a location's bearing gives it (0: off)")
     turn_gain_per_rad: float = param(1.5, gt=0.0, le=20.0, doc="turn evidence: turn deflection toward a location per "
                                      "radian of heading error, saturating at full deflection")
     turn_lag_s: float = param(0.15, ge=0.0, le=2.0, doc="turn evidence: the user's reaction lag; the heading error is "
