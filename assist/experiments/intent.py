@@ -96,12 +96,13 @@ def register(sub):
     p.set_defaults(func=run)
 
 
-def belief_settings(items: list[str] | None):
-    """config/intent.yaml with the `--set FIELD=VALUE` belief fields replaced, validated."""
+def belief_settings(items: list[str] | None, over: dict | None = None):
+    """config/intent.yaml with the `--set FIELD=VALUE` belief fields replaced (`over`: those
+    fields already parsed by `belief_overrides`), validated."""
     from assist.intent_config import IntentConfig, load_intent_config
     from common.config import from_dict, to_dict
     stage = load_intent_config()
-    over = belief_overrides(items)
+    over = belief_overrides(items) if over is None else over
     return dataclasses.replace(stage, belief=from_dict(IntentConfig, to_dict(stage.belief) | over)) if over else stage
 
 
@@ -281,7 +282,8 @@ def run(args) -> int:
         args.change_runs = 1 if args.quick else CHANGE_RUNS
     if args.change_runs < 0:
         raise InputError(f"--change-runs {args.change_runs}: the number of runs must be a whole number >= 0")
-    intent = belief_settings(args.belief_set)
+    belief_set = belief_overrides(args.belief_set)
+    intent = belief_settings(None, belief_set)
     out_dir = _out_dir(args.out)
     names = args.scenes or (list(QUICK_SCENES) if args.quick else shipped_scenes())
     scenes = [load_scene(n) for n in names]  # a bad name fails here, before any episode
@@ -350,7 +352,7 @@ def run(args) -> int:
         raise InputError("no episode ran: no scene showed a seat from any of its starts")
     kinds = [lv.name for lv in levels] + ([CHANGE_KIND] if any(r["kind"] == CHANGE_KIND for r in rows) else [])
     doc = {"experiment": "intent", "seed": args.seed, "quick": args.quick, "change_runs": args.change_runs,
-           "belief_set": belief_overrides(args.belief_set), "change_noise": args.change_noise,
+           "belief_set": belief_set, "change_noise": args.change_noise,
            "users": {**{lv.name: {"doc": lv.doc, "spec": to_dict(users[lv.name])} for lv in levels},
                      **({CHANGE_KIND: {"doc": (f"config/users/{CHANGE_USER}.yaml" if args.change_noise is None else
                                                f"the {args.change_noise} user") + ", retargeted; change halfway "
