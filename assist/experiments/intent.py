@@ -271,7 +271,6 @@ def run(args) -> int:
                                                    summarise_all)
     from assist.shared_episode import run_shared_episode
     from assist.stack import load_stack
-    from assist.users import load_user
     from common.config import to_dict
     from sim.oracle import ground_truth
     from sim.scene import load_scene, shipped_scenes

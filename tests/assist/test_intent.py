@@ -17,7 +17,7 @@ from assist.users import SteeringUser, SteeringUserSpec, TargetChange, TargetSpe
 from common.config import from_dict
 from common.errors import ConfigError, InputError
 from common.geometry import Pose2D
-from intent_fixtures import Cand, cand
+from intent_fixtures import cand
 
 JC = JoystickConfig()
 DT = 1.0 / JC.rate_hz
