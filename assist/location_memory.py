@@ -8,6 +8,12 @@ lowest table height perception accepts, lies outside the camera's field of view 
 location that was in view and is no longer detected is gone (a chair was pushed in, or the
 detection was spurious) once it has been missed in `max_misses` frames in a row: a single frame
 that fails to split a long free edge into its boxes does not make the places go away.
+
+A remembered place also keeps its position while the frames go on seeing it free. Perception
+spreads its boxes evenly over the part of a free edge in view, so near a long edge they slide
+along it from frame to frame (0.4-0.5 m on the workbench, whose places are 0.99 m apart) and a
+row of places would otherwise drift, merge and split, and the belief would lose track of which
+place is which. A fresh box that overlaps a place the frame saw free is taken as that place.
 """
 
 from __future__ import annotations
@@ -16,7 +22,7 @@ import math
 
 import numpy as np
 
-from assist.sensing import nearest
+from common.assignment import min_cost_matching
 from common.geometry import Pose2D
 from common.robot import CameraConfig
 from sim.camera import camera_pose_world
@@ -38,25 +44,87 @@ def in_view(location: Pose2D, height_m: float, base: Pose2D, cam: CameraConfig) 
     return abs(x) <= tx * z and abs(y) <= ty * z
 
 
-def remember(previous, fresh, base: Pose2D, cam: CameraConfig, height_m: float,
-             box_width_m: float, match_heading_rad: float, misses: dict | None = None,
-             max_misses: int = 1) -> tuple:
-    """The fresh locations, plus each previous one that no fresh location stands for and that the
-    fresh frame, taken from `base`, could not have seen, or has missed fewer than `max_misses`
-    times in a row (`misses`: id(location) -> count, kept by the caller between frames). Two
-    locations less than a box width apart with the same heading are one place: perception's boxes
-    are disjoint, and on a long edge their positions shift from frame to frame with the part of
-    the edge in view."""
+def on_stretch(location: Pose2D, stretch, tol_m: float) -> bool:
+    """Does `location` lie, within `tol_m`, on one of the segments of `stretch`?"""
+    p = location.xy
+    for a, b in stretch:
+        a, b = np.asarray(a, float), np.asarray(b, float)
+        d = b - a
+        n2 = float(d @ d)
+        k = 0.0 if n2 < 1e-12 else min(1.0, max(0.0, float((p - a) @ d) / n2))
+        if float(np.hypot(*(p - (a + k * d)))) <= tol_m:
+            return True
+    return False
+
+
+def _holds(p, overlapping, base: Pose2D, cam: CameraConfig, height_m: float, tol_m: float) -> bool:
+    if any(on_stretch(p.location, getattr(f, "free_stretch", ()), tol_m) for f in overlapping):
+        return True
+    return not in_view(p.location, height_m, base, cam) and all(getattr(f, "free_stretch", ()) for f in overlapping)
+
+
+def _close(a: Pose2D, b: Pose2D, dist_m: float, heading_rad: float) -> bool:
+    return (math.hypot(a.x_m - b.x_m, a.y_m - b.y_m) < dist_m
+            and abs(math.remainder(a.yaw_rad - b.yaw_rad, 2 * math.pi)) <= heading_rad)
+
+
+def remember(previous, fresh, base: Pose2D, cam: CameraConfig, height_m: float, box_width_m: float,
+             match_heading_rad: float, misses: dict | None = None, max_misses: int = 1,
+             match_distance_m: float = 0.30, refine_m: float = 0.10) -> tuple:
+    """The locations after a fresh frame taken from `base`: the fresh ones, and the previous ones
+    the frame did not contradict (`misses`: id(location) -> misses in a row, kept by the caller).
+
+    - A fresh location within `match_distance_m` of a previous one is its re-detection and
+      replaces it (one to one, the closest pairs as a whole).
+    - A previous location *holds* when a fresh location overlaps it (nearer than a box width, the
+      same heading) and the frame's free stretch of that straight edge runs through it (a box
+      there is seen free), or when the frame could not have seen it and no box on a round top
+      overlaps it. Perception spreads its boxes over the part of a long free edge it sees, so as
+      the chair nears the edge they slide along it by up to a box. A fresh box that overlaps a
+      holding location is that place seen from a narrower view: it is dropped, and the place
+      keeps its position (and so its identity in the belief), unless it lies within `refine_m` of
+      it (a re-detection). Round a circle the boxes are placed anew each frame and carry no
+      stretch; an overlapping one there is the place's re-detection even where the place's own
+      edge point has just left the image.
+    - A previous location in view that does not hold is gone when a fresh box overlaps it (the
+      fresh one stands for the place), or once it has been missed `max_misses` times in a row (a
+      chair pushed in, a spurious detection; one frame that sees only part of an edge is not
+      enough)."""
     misses = {} if misses is None else misses
-    kept = []
-    for c in previous:
-        if nearest(fresh, c.location, box_width_m - 1e-6, match_heading_rad) is not None:
-            misses.pop(id(c), None)
+    prev, new = list(previous), list(fresh)
+    overlaps = [[_close(f.location, p.location, box_width_m - 1e-6, match_heading_rad) for f in new] for p in prev]
+    holds = [_holds(p, [f for o, f in zip(row, new) if o], base, cam, height_m, refine_m) for p, row in zip(prev, overlaps)]
+    cost = np.full((len(new), len(prev)), np.inf)
+    for j, f in enumerate(new):
+        for i, p in enumerate(prev):
+            gate = refine_m if holds[i] else match_distance_m
+            if _close(f.location, p.location, gate + 1e-9, match_heading_rad):
+                cost[j, i] = math.hypot(f.location.x_m - p.location.x_m, f.location.y_m - p.location.y_m)
+    pairs = dict(min_cost_matching(cost))          # fresh index -> previous index
+    replaced = set(pairs.values())
+    used, dropped = [], set()
+    for j, f in enumerate(new):
+        if j in pairs:
+            used.append(f)
             continue
-        if in_view(c.location, height_m, base, cam):
-            misses[id(c)] = misses.get(id(c), 0) + 1
-            if misses[id(c)] >= max_misses:
-                misses.pop(id(c), None)
-                continue
-        kept.append(c)
-    return tuple(fresh) + tuple(kept)
+        hit = [i for i in range(len(prev)) if i not in replaced and overlaps[i][j]]
+        if any(holds[i] for i in hit):
+            continue                                 # a slid box: the place it overlaps stays
+        dropped.update(hit)                          # a place in view, not held: the fresh box stands for it
+        used.append(f)
+    kept = []
+    for i, p in enumerate(prev):
+        if i in replaced or i in dropped:
+            misses.pop(id(p), None)
+            continue
+        if holds[i]:
+            if any(overlaps[i]):
+                misses.pop(id(p), None)
+            kept.append(p)
+            continue
+        misses[id(p)] = misses.get(id(p), 0) + 1
+        if misses[id(p)] >= max_misses:
+            misses.pop(id(p), None)
+            continue
+        kept.append(p)
+    return tuple(used) + tuple(kept)

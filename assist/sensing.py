@@ -33,6 +33,10 @@ class Candidate:
     confidence: float
     method: str
     floor_clear: bool | None = None   # ADA clear floor space in front seen free (None: not checked)
+    # The free stretches of its straight table edge in this frame, as segments ((x0, y0), (x1, y1))
+    # of box-centre positions: every point on them is the centre of a box perception saw free
+    # (assist/location_memory.py). Empty for a round top and for the ground truth.
+    free_stretch: tuple = ()
 
 
 def odom_to_world(odom: Pose2D, true: Pose2D) -> Pose2D:
@@ -51,10 +55,22 @@ def perceive_in_odometry(frame, odom: Pose2D, cam: CameraConfig, pcfg, chair: Wh
     """(PerceptionResult, candidates, world points (N,3)) with everything in the odometry frame."""
     T = camera_pose_world(odom, cam)
     result = perceive(frame.points, T, pcfg, camera=intrinsics_of(frame, cam), rng=rng, wheelchair=chair)
+    stretches = {(s.id, e.index): free_segments(e) for s in result.structures for e in s.edges}
     cands = tuple(Candidate(f"s{c.structure_id}.{i}", str(c.structure_id), c.location, c.dock_pose, c.staging_pose,
-                            c.status, c.confidence, c.method, c.floor_clear) for i, c in enumerate(result.candidates))
+                            c.status, c.confidence, c.method, c.floor_clear,
+                            stretches.get((c.structure_id, c.edge_index), ()))
+                  for i, c in enumerate(result.candidates))
     P = frame.camera_points()
     return result, cands, P @ T[:3, :3].T + T[:3, 3]
+
+
+def free_segments(edge) -> tuple:
+    """A straight edge's free box-centre stretches (arc length from its start) as segments."""
+    if edge.kind != "line" or edge.length_m <= 0:
+        return ()
+    a, b = np.asarray(edge.start_xy, float), np.asarray(edge.end_xy, float)
+    u = (b - a) / edge.length_m
+    return tuple((tuple(map(float, a + s0 * u)), tuple(map(float, a + s1 * u))) for s0, s1 in edge.free_intervals)
 
 
 def level_on_floor(points: np.ndarray, camera_xy, band_m: float, min_points: int,

@@ -166,7 +166,7 @@ def run_shared_episode(scene, user_spec, *, view: str | None = None, start: Pose
                 if not (plan_cand is not None and past_staging(pose, plan_cand, cfg.refine_window_m)):
                     fresh = free = remember(free, seen, pose, stack.camera, stack.perception.min_height_m,
                                             stack.perception.box_width_m, math.radians(intent.belief.match_heading_deg),
-                                            misses, MEMORY_MAX_MISSES)
+                                            misses, MEMORY_MAX_MISSES, intent.belief.match_distance_m, MEMORY_REFINE_M)
             sample = user.command(t, pose, free, rng_user)
             # The intended seat is where the user's target first resolves, and again after each change of
             # mind; in between the user follows that place from frame to frame.
@@ -282,6 +282,10 @@ SHORT_OF_DOCK_M = 0.05
 # on the workbenches a single 320 x 240 frame often saw only part of the long free edge and listed
 # one box where there are two, which took the user's commitment away for a look.
 MEMORY_MAX_MISSES = 2
+# A fresh box this close to a remembered place that the frame saw free is its re-detection and
+# moves it; one further off but overlapping it is the place seen from a narrower view, and the
+# place stays put (assist/location_memory.py). The design's pose tolerance.
+MEMORY_REFINE_M = 0.10
 
 
 def past_staging(pose: Pose2D, cand, window_m: float) -> bool:

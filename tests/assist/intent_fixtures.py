@@ -10,9 +10,11 @@ class Cand:
     location: Pose2D
     staging_pose: Pose2D
     structure_id: str
+    free_stretch: tuple = ()
 
 
-def cand(x, y, yaw, sid):
-    """A location at (x, y) heading `yaw`, its staging pose 0.97 m back on the approach line."""
+def cand(x, y, yaw, sid, free_stretch=()):
+    """A location at (x, y) heading `yaw`, its staging pose 0.97 m back on the approach line;
+    `free_stretch`: its edge's free box-centre segments in its frame (assist/sensing.py)."""
     loc = Pose2D(x, y, yaw)
-    return Cand(loc, loc.advanced(-0.97), sid)
+    return Cand(loc, loc.advanced(-0.97), sid, tuple(free_stretch))

@@ -133,3 +133,14 @@ def test_levelling_never_moves_a_point_more_than_the_gates_allow(seed, n_floor, 
     reach = np.hypot(P[:, 0] - CAM_XYZ[0], P[:, 1] - CAM_XYZ[1])
     bound = math.tan(math.radians(EP.floor_fit_max_tilt_deg)) * reach + EP.floor_fit_max_offset_m
     assert np.all(np.abs(out[:, 2] - P[:, 2]) <= bound + 1e-9)
+
+
+def test_free_segments_run_along_a_straight_edge_and_are_empty_round_a_circle():
+    from assist.sensing import free_segments
+    from perception.types import Edge
+    # An edge from (1, 0) to (1, 2): arc length s is y.
+    line = Edge(0, "line", (1.0, 0.0), (1.0, 2.0), 2.0, 1.0, False, free_intervals=((0.5, 0.9), (1.2, 1.5)))
+    segs = free_segments(line)
+    assert np.allclose(np.array(segs), [[[1.0, 0.5], [1.0, 0.9]], [[1.0, 1.2], [1.0, 1.5]]])
+    circle = Edge(0, "circle", (1.0, 0.0), (1.0, 0.0), 3.0, 1.0, False, free_intervals=((0.0, 3.0),))
+    assert free_segments(circle) == ()
