@@ -74,8 +74,9 @@ def remember(previous, fresh, base: Pose2D, cam: CameraConfig, height_m: float, 
     """The locations after a fresh frame taken from `base`: the fresh ones, and the previous ones
     the frame did not contradict (`misses`: id(location) -> misses in a row, kept by the caller).
 
-    - A fresh location within `match_distance_m` of a previous one is its re-detection and
-      replaces it (one to one, the closest pairs as a whole).
+    - A fresh location within `match_distance_m` of a previous one (within `refine_m` of one
+      that holds, below) is its re-detection and replaces it (one to one, the closest pairs as a
+      whole).
     - A previous location *holds* when a fresh location overlaps it (nearer than a box width, the
       same heading) and the frame's free stretch of that straight edge runs through it (a box
       there is seen free), or when the frame could not have seen it and no box on a round top
@@ -101,16 +102,22 @@ def remember(previous, fresh, base: Pose2D, cam: CameraConfig, height_m: float, 
             if _close(f.location, p.location, gate + 1e-9, match_heading_rad):
                 cost[j, i] = math.hypot(f.location.x_m - p.location.x_m, f.location.y_m - p.location.y_m)
     pairs = dict(min_cost_matching(cost))          # fresh index -> previous index
-    replaced = set(pairs.values())
+    # A box that also overlaps a holding place other than the one it re-detects has slid onto that
+    # place: it re-detects nothing (and the place it was paired with may then hold another box off).
+    while True:
+        replaced = set(pairs.values())
+        slid = [j for j, i in pairs.items()
+                if any(k != i and k not in replaced and holds[k] and overlaps[k][j] for k in range(len(prev)))]
+        if not slid:
+            break
+        for j in slid:
+            del pairs[j]
     used, dropped = [], set()
     for j, f in enumerate(new):
-        if j in pairs:
-            used.append(f)
-            continue
         hit = [i for i in range(len(prev)) if i not in replaced and overlaps[i][j]]
-        if any(holds[i] for i in hit):
+        if j not in pairs and any(holds[i] for i in hit):
             continue                                 # a slid box: the place it overlaps stays
-        dropped.update(hit)                          # a place in view, not held: the fresh box stands for it
+        dropped.update(hit)                          # places in view, not held: the fresh box stands for them
         used.append(f)
     kept = []
     for i, p in enumerate(prev):

@@ -104,7 +104,8 @@ belief:
   # change of mind still commits in 1.94 / 1.84 s, wrong 1 / 5 %. Steady and high users (100
   # layouts): change committed in 1.70 s against 2.13 s and 3.35 against 4.08 s, wrong 1 / 3 %
   # against 0 / 2 %, kept 90 / 51 % against 92 / 75 %. In the closed loop (`dockassist experiment
-  # intent`, seed 0, 108 episodes, frames matched as a whole) against 0: a change of mind committed
+  # intent`, seed 0, 108 episodes, frames matched as a whole, the location memory before it kept
+  # places seen free) against 0: a change of mind committed
   # a median 1.7 s after the change with assistance (10 of 16 within 2 s) against 3.1 s (4 of 16);
   # the moderate user's seat inferred in 12 of 12 against 11 of 12, wrong 0.25 against 0.42 per
   # assisted episode; the steady user wrong 0.50 either way; the assisted change of mind docked in

@@ -7,6 +7,8 @@ that have one is given beside the median). Times are seconds of simulated time.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 EPISODE_COLUMNS = ["episode", "kind", "scene", "start", "seed", "target_seat", "second_seat", "change_planned_s",
@@ -25,6 +27,17 @@ def _stats(values, *which) -> dict:
     v = np.array([x for x in values if x is not None], float)
     fns = {"median": np.median, "p90": lambda a: np.percentile(a, 90), "max": np.max, "mean": np.mean}
     return {k: (float(fns[k](v)) if v.size else None) for k in which} | {"n": int(v.size)}
+
+
+def _censored_stats(values) -> dict:
+    """{median, max, n, never} of times in which None means "never": the median ranks a never as
+    slower than any time (None when the middle falls on a never); max is over the times."""
+    t = [float(x) for x in values if x is not None]
+    never = len(values) - len(t)
+    v = np.array(t + [np.inf] * never, float)
+    med = float(np.median(v)) if v.size else None
+    return {"median": med if med is not None and math.isfinite(med) else None, "max": max(t) if t else None,
+            "n": len(t), "never": never}
 
 
 def summarise(rows: list[dict]) -> dict:
@@ -49,13 +62,14 @@ def summarise_change(rows: list[dict], within_s: float) -> dict:
     """The change-of-mind columns: how fast the belief's top and the commitment followed the new seat
     after the user's target became it (`switched_at_s`). An episode in which the user never found
     the second seat among the perceived locations has no change to follow and is counted apart;
-    one whose belief never committed to it counts against "followed"."""
+    one whose belief never reached (committed to) it counts against "followed", and in the median
+    as slower than any that did."""
     changed = [r for r in rows if r["switched_at_s"] is not None]
     return {"episodes": len(rows), "changes": len(changed),
             "user_did_not_find_second_seat": sum(1 for r in rows if r["change_planned_s"] is not None
                                                  and r["switched_at_s"] is None),
-            "change_top_after_s": _stats([r["second_top_after_s"] for r in changed], "median", "max"),
-            "change_commit_after_s": _stats([r["second_commit_after_s"] for r in changed], "median", "max"),
+            "change_top_after_s": _censored_stats([r["second_top_after_s"] for r in changed]),
+            "change_commit_after_s": _censored_stats([r["second_commit_after_s"] for r in changed]),
             "followed_within": sum(1 for r in changed if r["second_commit_after_s"] is not None
                                    and r["second_commit_after_s"] <= within_s),
             "never_committed_to_new": sum(1 for r in changed if r["second_commit_after_s"] is None)}

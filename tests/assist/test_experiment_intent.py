@@ -63,8 +63,12 @@ def test_change_of_mind_summary_counts_only_changes_and_the_2s_rule():
     c = summarise_change(rows, 2.0)
     assert c["episodes"] == 4 and c["changes"] == 3 and c["user_did_not_find_second_seat"] == 1
     assert c["followed_within"] == 1 and c["never_committed_to_new"] == 1
-    assert c["change_top_after_s"] == {"median": 1.0, "max": 1.5, "n": 2}
-    assert c["change_commit_after_s"]["median"] == 1.75 and c["change_commit_after_s"]["max"] == 2.5
+    # The one that never followed ranks as slower than any: the medians are of (x, y, never).
+    assert c["change_top_after_s"] == {"median": 1.5, "max": 1.5, "n": 2, "never": 1}
+    assert c["change_commit_after_s"]["median"] == 2.5 and c["change_commit_after_s"]["max"] == 2.5
+    # When the middle falls on a never, there is no median.
+    late = rows[:1] + [row(**cm, switched_at_s=3.0, second_top_after_s=None, second_commit_after_s=None)] * 2
+    assert summarise_change(late, 2.0)["change_commit_after_s"] == {"median": None, "max": 1.0, "n": 1, "never": 2}
     both = summarise_all(rows + [row(), row(assisted=False)], ["steady", "change_mind"], 2.0)
     assert both["summary"]["steady"]["assisted"]["episodes"] == 1
     assert both["summary"]["steady"]["unassisted"]["episodes"] == 1
