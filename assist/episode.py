@@ -24,7 +24,8 @@ from assist.controller import Reference, tracking_errors
 from assist.drive import Driver, FollowResult, Track
 from assist.episode_config import EpisodeConfig
 from assist.episode_metrics import EpisodeResult, SeenLocation, episode_metrics
-from assist.sensing import Candidate, map_points, nearest, oracle_candidates, perceive_in_odometry, odom_to_world
+from assist.sensing import (Candidate, map_points, nearest, observed_segments, oracle_candidates, perceive_in_odometry,
+                            odom_to_world)
 from assist.perturb import perturb_candidates
 from assist.stack import Stack
 from common.geometry import Pose2D
@@ -66,6 +67,8 @@ class _State:
     tries: int = 0
     log: list = field(default_factory=list)       # (sim time, state, note)
     perception_ms: list = field(default_factory=list)
+    # The table edges the last frame confirmed (sensing.observed_segments); None with perfect perception.
+    observed_edges: tuple | None = None
     planning_ms: list = field(default_factory=list)
     plans: list = field(default_factory=list)     # DockingPlan summaries
 
@@ -116,12 +119,14 @@ class Episode:
                 obst = [ObstaclePolygon(np.array([w2o.compose(Pose2D(x, y, 0)).as_tuple()[:2] for x, y in sd.footprint()]),
                                         sd.z_min, sd.z_max, f"{sd.owner} {sd.part}") for sd in solids]
                 self._set_grid(self.s.grid.with_polygons(obst))
+            self.s.observed_edges = None
             return self._with_error(oracle_candidates(self.truth, odom, true))
         t0 = time.perf_counter()
         frame = w.render(self.rng) if full else w.render(self.rng, width_px=cfg.monitor_width_px,
                                                          height_px=cfg.monitor_height_px)
         result, cands, pts = perceive_in_odometry(frame, odom, w.camera_config, self.k.perception, self.k.chair, self.rng)
         self.s.perception_ms.append((time.perf_counter() - t0) * 1e3)
+        self.s.observed_edges = observed_segments(result)
         self._set_grid(self.s.grid.with_points(map_points(pts, camera_pose_world(odom, w.camera_config),
                                                           w.camera_config, cfg)))
         return self._with_error(cands)

@@ -4,9 +4,10 @@ A docking location is approached along a straight final segment from its staging
 location on the table's edge (see common/robot.py). Its table edge is the one obstacle known for
 certain from a candidate alone: the paper's box (30 in wide) fits under it, so the edge extends
 at least half a box width to each side of the location, and further when other locations of the
-same structure lie on the same edge line. Routes to the staging pose that would cross that edge
-go around its ends instead, so that driving under a table toward the locations on its far side
-is not mistaken for progress toward them.
+same structure lie on the same edge line, or when perception saw the top reach further
+(`edge_span_m` of a perceived candidate: its straight edge's ends, a round top's radius). Routes
+to the staging pose that would cross that edge go around its ends instead, so that driving
+under a table toward the locations on its far side is not mistaken for progress toward them.
 """
 
 from __future__ import annotations
@@ -55,7 +56,11 @@ class Target:
         if not isinstance(loc, Pose2D) or not isinstance(stg, Pose2D):
             raise InputError(f"docking candidate {i}: .location and .staging_pose must be Pose2D, "
                              f"got {type(loc).__name__} and {type(stg).__name__}")
-        return Target(loc, stg, str(sid), -edge_half_extent_m, edge_half_extent_m)
+        lo, hi = -edge_half_extent_m, edge_half_extent_m
+        span = getattr(c, "edge_span_m", ())
+        if len(span) == 2 and all(math.isfinite(float(v)) for v in span):
+            lo, hi = min(lo, float(span[0])), max(hi, float(span[1]))
+        return Target(loc, stg, str(sid), lo, hi)
 
 
 CostToGo = Callable[[Pose2D, Target], float]
@@ -79,7 +84,7 @@ def build_targets(candidates: Sequence[DockingTarget], edge_half_extent_m: float
             if abs(angle_diff(o.location.yaw_rad, t.location.yaw_rad)) <= same_edge_rad and abs(float(d @ u)) <= same_edge_m:
                 lats.append(float(d @ left))
         out.append(Target(t.location, t.staging_pose, t.structure_id,
-                          min(lats) - edge_half_extent_m, max(lats) + edge_half_extent_m))
+                          min(min(lats) - edge_half_extent_m, t.edge_lo_m), max(max(lats) + edge_half_extent_m, t.edge_hi_m)))
     return tuple(out)
 
 

@@ -4,10 +4,12 @@ The camera looks ahead: close to a table it sees only the part in front of it, a
 the user turned away from drops out of the next frame. Intent inference must not forget such a
 location (the user may still be heading for it, or turn back to it), so a location missing from
 a fresh frame is kept as long as that frame could not have seen it: its edge point, at the
-lowest table height perception accepts, lies outside the camera's field of view or range. A
-location that was in view and is no longer detected is gone (a chair was pushed in, or the
-detection was spurious) once it has been missed in `max_misses` frames in a row: a single frame
-that fails to split a long free edge into its boxes does not make the places go away.
+lowest table height perception accepts, lies outside the camera's field of view or range, or
+the frame confirmed no table edge there (`edge_observed`: a top cut by the image border, or a
+partly seen round top taken for a rectangle, says nothing about the place). A location that
+was seen so and is no longer detected is gone (a chair was pushed in, or the detection was
+spurious) once it has been missed in `max_misses` frames in a row: a single frame that fails to
+split a long free edge into its boxes does not make the places go away.
 
 A remembered place also keeps its position while the frames go on seeing it free. Perception
 spreads its boxes evenly over the part of a free edge in view, so near a long edge they slide
@@ -57,10 +59,26 @@ def on_stretch(location: Pose2D, stretch, tol_m: float) -> bool:
     return False
 
 
-def _holds(p, overlapping, base: Pose2D, cam: CameraConfig, height_m: float, tol_m: float) -> bool:
+def edge_observed(location: Pose2D, segments, dist_m: float, heading_rad: float) -> bool:
+    """Did the frame confirm a table edge at `location`: a segment of `segments` within `dist_m` of
+    its edge point, running across its approach (perpendicular to its heading within `heading_rad`)?"""
+    p, h = location.xy, location.heading
+    for a, b in segments:
+        a, b = np.asarray(a, float), np.asarray(b, float)
+        d = b - a
+        n = float(np.hypot(*d))
+        if n < 1e-9 or abs(float(d @ h)) / n > math.sin(heading_rad):
+            continue
+        k = min(1.0, max(0.0, float((p - a) @ d) / (n * n)))
+        if float(np.hypot(*(p - (a + k * d)))) <= dist_m:
+            return True
+    return False
+
+
+def _holds(p, overlapping, seen: bool, tol_m: float) -> bool:
     if any(on_stretch(p.location, getattr(f, "free_stretch", ()), tol_m) for f in overlapping):
         return True
-    return not in_view(p.location, height_m, base, cam) and all(getattr(f, "free_stretch", ()) for f in overlapping)
+    return not seen and all(getattr(f, "free_stretch", ()) for f in overlapping)
 
 
 def _close(a: Pose2D, b: Pose2D, dist_m: float, heading_rad: float) -> bool:
@@ -70,7 +88,7 @@ def _close(a: Pose2D, b: Pose2D, dist_m: float, heading_rad: float) -> bool:
 
 def remember(previous, fresh, base: Pose2D, cam: CameraConfig, height_m: float, box_width_m: float,
              match_heading_rad: float, misses: dict | None = None, max_misses: int = 1,
-             match_distance_m: float = 0.30, refine_m: float = 0.10) -> tuple:
+             match_distance_m: float = 0.30, refine_m: float = 0.10, observed=None) -> tuple:
     """The locations after a fresh frame taken from `base`: the fresh ones, and the previous ones
     the frame did not contradict (`misses`: id(location) -> misses in a row, kept by the caller).
 
@@ -81,7 +99,9 @@ def remember(previous, fresh, base: Pose2D, cam: CameraConfig, height_m: float, 
       same heading) and the frame's free stretch of that straight edge runs through it (a box
       there is seen free), or when the frame could not have seen it and no box on a round top
       overlaps it. Perception spreads its boxes over the part of a long free edge it sees, so as
-      the chair nears the edge they slide along it by up to a box. A fresh box that overlaps a
+      the chair nears the edge they slide along it by up to a box. With `observed` (the frame's
+      confirmed table edges, `assist.sensing.observed_segments`), a place counts as seen only
+      where one of them runs across its approach within `match_distance_m` of it. A fresh box that overlaps a
       holding location is that place seen from a narrower view: it is dropped, and the place
       keeps its position (and so its identity in the belief), unless it lies within `refine_m` of
       it (a re-detection). Round a circle the boxes are placed anew each frame and carry no
@@ -94,7 +114,9 @@ def remember(previous, fresh, base: Pose2D, cam: CameraConfig, height_m: float, 
     misses = {} if misses is None else misses
     prev, new = list(previous), list(fresh)
     overlaps = [[_close(f.location, p.location, box_width_m - 1e-6, match_heading_rad) for f in new] for p in prev]
-    holds = [_holds(p, [f for o, f in zip(row, new) if o], base, cam, height_m, refine_m) for p, row in zip(prev, overlaps)]
+    seen = [in_view(p.location, height_m, base, cam)
+            and (observed is None or edge_observed(p.location, observed, match_distance_m, match_heading_rad)) for p in prev]
+    holds = [_holds(p, [f for o, f in zip(row, new) if o], s, refine_m) for p, row, s in zip(prev, overlaps, seen)]
     cost = np.full((len(new), len(prev)), np.inf)
     for j, f in enumerate(new):
         for i, p in enumerate(prev):

@@ -37,6 +37,10 @@ class Candidate:
     # of box-centre positions: every point on them is the centre of a box perception saw free
     # (assist/location_memory.py). Empty for a round top and for the ground truth.
     free_stretch: tuple = ()
+    # (lo, hi): how far its table's top reaches along the edge from the location, as perceived
+    # (positive to the left of the approach): the straight edge's ends, or a round top's radius to
+    # each side. Empty for the ground truth.
+    edge_span_m: tuple = ()
 
 
 def odom_to_world(odom: Pose2D, true: Pose2D) -> Pose2D:
@@ -52,16 +56,54 @@ def intrinsics_of(frame, cam: CameraConfig) -> CameraIntrinsics:
 
 def perceive_in_odometry(frame, odom: Pose2D, cam: CameraConfig, pcfg, chair: WheelchairConfig,
                          rng: np.random.Generator):
-    """(PerceptionResult, candidates, world points (N,3)) with everything in the odometry frame."""
+    """(PerceptionResult, candidates, world points (N,3)) with everything in the odometry frame.
+    `observed_segments(result)` gives the table edges the frame confirmed."""
     T = camera_pose_world(odom, cam)
     result = perceive(frame.points, T, pcfg, camera=intrinsics_of(frame, cam), rng=rng, wheelchair=chair)
     stretches = {(s.id, e.index): free_segments(e) for s in result.structures for e in s.edges}
+    edges = {(s.id, e.index): (s, e) for s in result.structures for e in s.edges}
     cands = tuple(Candidate(f"s{c.structure_id}.{i}", str(c.structure_id), c.location, c.dock_pose, c.staging_pose,
                             c.status, c.confidence, c.method, c.floor_clear,
-                            stretches.get((c.structure_id, c.edge_index), ()))
+                            stretches.get((c.structure_id, c.edge_index), ()),
+                            edge_span(c.location, *edges[(c.structure_id, c.edge_index)])
+                            if (c.structure_id, c.edge_index) in edges else ())
                   for i, c in enumerate(result.candidates))
     P = frame.camera_points()
     return result, cands, P @ T[:3, :3].T + T[:3, 3]
+
+
+def observed_segments(result, step_m: float = 0.05) -> tuple:
+    """The table edges this frame confirmed (`Edge.observed_intervals`), as straight segments
+    ((x0, y0), (x1, y1)); arcs of a round top are split into chords of about `step_m`."""
+    out = []
+    for s in result.structures:
+        for e in s.edges:
+            for a, b in e.observed_intervals:
+                if e.kind == "circle":
+                    if s.center_xy is None or not s.radius_m:
+                        continue
+                    th = np.linspace(a, b, max(2, int(math.ceil((b - a) / step_m)) + 1)) / s.radius_m
+                    pts = np.c_[s.center_xy[0] + s.radius_m * np.cos(th), s.center_xy[1] + s.radius_m * np.sin(th)]
+                elif e.length_m > 0:
+                    p0, p1 = np.asarray(e.start_xy, float), np.asarray(e.end_xy, float)
+                    u = (p1 - p0) / e.length_m
+                    pts = np.array([p0 + a * u, p0 + b * u])
+                else:
+                    continue
+                out += [(tuple(map(float, q0)), tuple(map(float, q1))) for q0, q1 in zip(pts[:-1], pts[1:])]
+    return tuple(out)
+
+
+def edge_span(location: Pose2D, structure, edge) -> tuple:
+    """(lo, hi) of the top along `location`'s edge: its straight edge's ends, or a round top's
+    radius, as offsets to the left of the approach."""
+    if edge.kind == "circle":
+        r = float(structure.radius_m or 0.0)
+        return (-r, r) if r > 0 else ()
+    h = location.heading
+    left = np.array([-h[1], h[0]])
+    ends = [float((np.asarray(p, float) - location.xy) @ left) for p in (edge.start_xy, edge.end_xy)]
+    return (min(ends), max(ends))
 
 
 def free_segments(edge) -> tuple:

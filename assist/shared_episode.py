@@ -36,6 +36,7 @@ from assist.sensing import nearest, odom_to_world
 from assist.shared_control import BlendState, blend
 from assist.stack import Stack, load_stack
 from assist.truth_match import seat_for
+from assist.user_route import room_of
 from assist.users import make_user
 from common.geometry import Pose2D, angle_diff
 from planning.errors import PlanningError
@@ -134,7 +135,10 @@ def run_shared_episode(scene, user_spec, *, view: str | None = None, start: Pose
         if not free:
             return SharedResult("no_location", assisted, False, None, None, None, None, 0, 0, None, None,
                                 duration_s=world.sim_time_s, wall_s=time.perf_counter() - t_wall)
-        user = make_user(user_spec)
+        # The user sees the room as it is (the furniture in the odometry frame the poses come in).
+        room = room_of(scene.solids(), stack.chair.half_width_m, o2w.inverse(), world.odometry().xy,
+                       max(p.z1_m for p in stack.chair.parts))
+        user = make_user(user_spec, room)
         shared_planner = dataclasses.replace(stack.planner, replan=dataclasses.replace(
             stack.planner.replan, tracking_tolerance_m=SHARED_TRACKING_TOLERANCE_M))
         belief = initial_belief(free, intent.belief, intent.joystick)
@@ -166,7 +170,8 @@ def run_shared_episode(scene, user_spec, *, view: str | None = None, start: Pose
                 if not (plan_cand is not None and past_staging(pose, plan_cand, cfg.refine_window_m)):
                     fresh = free = remember(free, seen, pose, stack.camera, stack.perception.min_height_m,
                                             stack.perception.box_width_m, math.radians(intent.belief.match_heading_deg),
-                                            misses, MEMORY_MAX_MISSES, intent.belief.match_distance_m, MEMORY_REFINE_M)
+                                            misses, MEMORY_MAX_MISSES, intent.belief.match_distance_m, MEMORY_REFINE_M,
+                                            observed=ep.s.observed_edges)
             sample = user.command(t, pose, free, rng_user)
             # The intended seat is where the user's target first resolves, and again after each change of
             # mind; in between the user follows that place from frame to frame.

@@ -26,9 +26,10 @@ import numpy as np
 from assist.intent_config import IntentConfig
 from assist.intent_geometry import DockingTarget, Target, approach_guide, build_targets, match_targets
 from assist.joystick import JoystickSample
+from assist.user_route import RouteMap, route_aim
 from common.config import CONFIG_DIR, FieldProblem, from_dict, param, read_yaml
 from common.errors import ConfigError, InputError
-from common.geometry import Pose2D
+from common.geometry import Pose2D, angle_diff
 
 USERS_DIR = CONFIG_DIR / "users"
 # The user sees the table edges as the belief's default geometry does.
@@ -90,6 +91,8 @@ class SteeringUserSpec:
     turn_gain_per_rad: float = param(1.5, gt=0.0, le=20.0, doc="turn deflection per radian of heading error")
     turn_in_place_deg: float = param(60.0, gt=0.0, le=180.0, doc="heading error at which forward falls to zero")
     lookahead_m: float = param(0.5, gt=0.0, le=5.0, doc="pure-pursuit carrot distance along the approach")
+    route_lookahead_m: float = param(1.0, gt=0.0, le=5.0,
+                                     doc="how far along the way round the furniture the user looks for a point to aim at")
     corridor_m: float = param(0.3, gt=0.0, le=5.0, doc="offsets from the approach line beyond this cost extra")
     clearance_m: float = param(0.35, ge=0.0, le=2.0, doc="passes the ends of a table edge this far out")
     side_factor: float = param(10.0, ge=1.0, le=100.0, doc="weight of offsets from the approach line beyond corridor_m")
@@ -171,12 +174,13 @@ def shipped_users() -> list[str]:
     return sorted(x.stem for x in USERS_DIR.glob("*.yaml"))
 
 
-def make_user(spec: UserSpec) -> UserPolicy:
-    """A fresh policy (with empty state) for one episode."""
+def make_user(spec: UserSpec, room: RouteMap | None = None) -> UserPolicy:
+    """A fresh policy (with empty state) for one episode. A steering user given the `room` (the
+    furniture, in the frame of the poses it will be given) drives round it."""
     if isinstance(spec, SegmentsUserSpec):
         return SegmentsUser(spec)
     if isinstance(spec, SteeringUserSpec):
-        return SteeringUser(spec)
+        return SteeringUser(spec, room)
     if isinstance(spec, NoInputUserSpec):
         return NoInputUser(spec)
     raise TypeError(f"make_user: not a user spec: {type(spec).__name__}")
@@ -230,8 +234,9 @@ class SteeringUser:
     """Steers at its target: heading error -> turn, forward proportional to alignment, clipped to
     [-1, 1]; then the reaction delay, the on/off gating, noise and tremor."""
 
-    def __init__(self, spec: SteeringUserSpec):
+    def __init__(self, spec: SteeringUserSpec, room: RouteMap | None = None):
         self.spec = spec
+        self.room = room
         self._delay: deque[tuple[float, float, float]] = deque()
         self._held = (0.0, 0.0)
         self._goal: Target | None = None
@@ -290,9 +295,16 @@ class SteeringUser:
         return self._goal
 
     def steer(self, pose: Pose2D, goal: Target) -> tuple[float, float]:
-        """The clean command toward `goal` (no delay or disturbance)."""
+        """The clean command toward `goal` (no delay or disturbance). With a `room`, a user whose
+        straight way to the staging pose is blocked takes the way round (assist/user_route.py)."""
         s = self.spec
         dist, err = approach_guide(pose, goal, s.lookahead_m, s.corridor_m, s.clearance_m, 0.0, s.side_factor)
+        if self.room is not None and not self.room.clear_line(pose.xy, goal.staging_pose.xy):
+            way = route_aim(self.room, pose, goal.staging_pose.xy, s.route_lookahead_m)
+            if way is not None:
+                d = way[1] - pose.xy
+                err = angle_diff(math.atan2(d[1], d[0]), pose.yaw_rad)
+                dist = way[0] + float(np.hypot(*(goal.location.xy - goal.staging_pose.xy)))
         if dist <= s.stop_distance_m:
             return 0.0, 0.0
         turn = float(np.clip(s.turn_gain_per_rad * err, -1.0, 1.0))

@@ -143,3 +143,24 @@ def test_a_location_missed_once_in_view_survives_until_the_second_miss():
     seen = cand(2.01, 0.0, 0.0, "a")
     a2 = remember(a1, (seen,), ORIGIN, CAM, H, 0.762, math.radians(20), misses, max_misses=2)
     assert a2 == (seen,)
+
+
+def test_a_place_whose_edge_the_frame_did_not_confirm_is_not_contradicted():
+    """In view but not detected counts against a place only where the frame confirmed its table
+    edge: a top cut by the image border, or taken for another shape, says nothing about it."""
+    from assist.location_memory import edge_observed
+    ahead = cand(2.0, 0.0, 0.0, "a")                  # edge point at (2, 0), the edge runs along y
+    across = (((2.0, -0.5), (2.0, 0.5)),)             # the frame confirmed that edge
+    along = (((1.5, 0.0), (2.5, 0.0)),)               # an edge there, but running along the approach
+    elsewhere = (((3.5, -0.5), (3.5, 0.5)),)
+    assert edge_observed(ahead.location, across, 0.3, math.radians(20))
+    assert not edge_observed(ahead.location, along, 0.3, math.radians(20))
+    assert not edge_observed(ahead.location, elsewhere, 0.3, math.radians(20))
+    assert in_view(ahead.location, H, ORIGIN, CAM)
+    args = (ORIGIN, CAM, H, 0.762, math.radians(20))
+    assert remember((ahead,), (), *args, observed=across) == ()
+    for seen in (along, elsewhere, ()):
+        misses = {}
+        once = remember((ahead,), (), *args, misses, 2, observed=seen)
+        assert remember(once, (), *args, misses, 2, observed=seen) == (ahead,)
+    assert remember((ahead,), (), *args, observed=None) == ()          # no frame geometry: as before

@@ -144,3 +144,41 @@ def test_free_segments_run_along_a_straight_edge_and_are_empty_round_a_circle():
     assert np.allclose(np.array(segs), [[[1.0, 0.5], [1.0, 0.9]], [[1.0, 1.2], [1.0, 1.5]]])
     circle = Edge(0, "circle", (1.0, 0.0), (1.0, 0.0), 3.0, 1.0, False, free_intervals=((0.0, 3.0),))
     assert free_segments(circle) == ()
+
+
+def test_observed_segments_follow_the_confirmed_stretches_of_lines_and_arcs():
+    from types import SimpleNamespace
+
+    from assist.sensing import observed_segments
+    from perception.types import Edge
+    line = Edge(0, "line", (1.0, 0.0), (1.0, 2.0), 2.0, 0.5, False, observed_intervals=((0.5, 1.5),))
+    rect = SimpleNamespace(edges=(line,), center_xy=None, radius_m=None)
+    # A round top of radius 1 at (0, 0), confirmed over its first quarter (arc length 0 to pi/2).
+    arc = Edge(0, "circle", (1.0, 0.0), (1.0, 0.0), 2 * math.pi, 0.25, False, observed_intervals=((0.0, math.pi / 2),))
+    disc = SimpleNamespace(edges=(arc,), center_xy=(0.0, 0.0), radius_m=1.0)
+    segs = observed_segments(SimpleNamespace(structures=(rect,)))
+    assert np.allclose(np.array(segs), [[[1.0, 0.5], [1.0, 1.5]]])
+    chords = np.array(observed_segments(SimpleNamespace(structures=(disc,)), step_m=0.05))
+    ends = chords.reshape(-1, 2)
+    assert np.allclose(np.hypot(ends[:, 0], ends[:, 1]), 1.0)                 # on the circle
+    assert np.all(ends >= -1e-9)                                               # within the first quadrant
+    assert np.allclose(chords[0, 0], (1.0, 0.0)) and np.allclose(chords[-1, 1], (0.0, 1.0), atol=1e-9)
+    assert np.all(np.hypot(*(chords[:, 1] - chords[:, 0]).T) <= 0.05 + 1e-9)
+    assert observed_segments(SimpleNamespace(structures=(SimpleNamespace(edges=(Edge(0, "line", (0, 0), (1, 0), 1.0, 0.0, True),),
+                                                                          center_xy=None, radius_m=None),))) == ()
+
+
+def test_edge_span_reaches_the_straight_edges_ends_or_the_round_tops_radius():
+    from types import SimpleNamespace
+
+    from assist.sensing import edge_span
+    from common.geometry import Pose2D
+    from perception.types import Edge
+    # A location at (0.5, 0) on the edge y = 0 from x = -1 to 2, approached heading +y (left is -x).
+    line = Edge(0, "line", (-1.0, 0.0), (2.0, 0.0), 3.0, 1.0, False)
+    lo, hi = edge_span(Pose2D(0.5, 0.0, math.pi / 2), SimpleNamespace(radius_m=None), line)
+    assert lo == pytest.approx(-1.5) and hi == pytest.approx(1.5)
+    lo, hi = edge_span(Pose2D(1.5, 0.0, math.pi / 2), SimpleNamespace(radius_m=None), line)
+    assert lo == pytest.approx(-0.5) and hi == pytest.approx(2.5)     # 2.5 m of top to the left (-x)
+    circle = Edge(0, "circle", (1.0, 0.0), (1.0, 0.0), 2 * math.pi * 0.75, 1.0, False)
+    assert edge_span(Pose2D(0.0, -0.75, math.pi / 2), SimpleNamespace(radius_m=0.75), circle) == (-0.75, 0.75)

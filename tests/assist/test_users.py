@@ -279,3 +279,22 @@ def test_user_pushing_against_a_chair_that_does_not_move_lets_go():
     assert pushing and pushing[0] < 0.1             # pushes at once...
     assert 1.4 < pushing[-1] < 1.7                   # ...gives up after stall_s...
     assert user.finished(3.0)                        # ...and is done (no retries configured)
+
+
+def test_steering_user_who_sees_the_room_drives_round_the_furniture_in_the_way():
+    from assist.user_route import RouteMap
+    # The target faces +x at (4, 0); a cabinet (1.5 x 1.2 m) stands between the start and its staging pose.
+    c = cand(4.0, 0.0, 0.0, "desk")
+    cabinet = np.array([[1.2, -0.6], [2.7, -0.6], [2.7, 0.6], [1.2, 0.6]])
+    room = RouteMap.of_footprints([cabinet], 0.32, (-2.0, -4.0, 6.0, 4.0))
+
+    def through(run):
+        return [p for _, p in run if 1.2 - 0.3 < p.x_m < 2.7 + 0.3 and abs(p.y_m) < 0.6 + 0.3]
+
+    blind = drive(SteeringUser(SteeringUserSpec()), [c], Pose2D(0.0, 0.0, 0.0), 30.0)
+    assert through(blind)                                        # without the room: straight through
+    seeing = drive(SteeringUser(SteeringUserSpec(), room), [c], Pose2D(0.0, 0.0, 0.0), 40.0)
+    assert not through(seeing)                                   # with it: round the cabinet
+    end = seeing[-1][1]
+    assert np.hypot(*(end.xy - c.location.xy)) < 0.35
+    assert abs(math.remainder(end.yaw_rad - c.location.yaw_rad, 2 * math.pi)) < math.radians(15)
