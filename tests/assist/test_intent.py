@@ -320,26 +320,17 @@ def test_default_cost_prefers_the_lined_up_approach():
 def test_the_perceived_top_widens_the_edge_the_way_round_goes_past():
     """A candidate that knows how far its top reaches (edge_span_m) is gone round beyond that
     reach, never less than half a box to each side; other candidates keep the box's default."""
-    from dataclasses import dataclass
-
     from assist.intent_geometry import build_targets
 
-    @dataclass(frozen=True)
-    class Seen:
-        location: Pose2D
-        staging_pose: Pose2D
-        structure_id: str
-        edge_span_m: tuple = ()
-
-    loc = Pose2D(3.0, 0.0, 0.0)
-    wide = Seen(loc, loc.advanced(-0.97), "d", (-1.2, 0.2))          # the top reaches 1.2 m to the right
-    plain = Seen(Pose2D(3.0, 5.0, 0.0), Pose2D(2.03, 5.0, 0.0), "e")
+    wide = cand(3.0, 0.0, 0.0, "d", edge_span_m=(-1.2, 0.2))         # the top reaches 1.2 m to the right
+    plain = cand(3.0, 5.0, 0.0, "e")
     t, p = build_targets([wide, plain], 0.381, 0.3, math.radians(20))
     assert (t.edge_lo_m, t.edge_hi_m) == (-1.2, 0.381)
     assert (p.edge_lo_m, p.edge_hi_m) == (-0.381, 0.381)
-    # From behind the edge the way round now passes beyond the wide end (or the plain one).
-    behind = Pose2D(4.0, 0.0, math.pi)
-    assert approach_cost(behind, t) >= approach_cost(behind, dataclasses.replace(t, edge_lo_m=-0.381)) - 1e-9
+    # Behind the edge, off to the wide side: the way round that end now goes past the top's reach.
+    behind = Pose2D(4.0, -0.6, math.pi)
+    short = dataclasses.replace(t, edge_lo_m=-0.381)
+    assert approach_cost(behind, t) > approach_cost(behind, short) + 0.5
 
 
 @pytest.mark.parametrize("bad, match", [
