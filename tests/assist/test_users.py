@@ -13,7 +13,7 @@ from assist.users import (NoInputUserSpec, Segment, SegmentsUser, SegmentsUserSp
                           user_from_dict)
 from common.errors import ConfigError, InputError
 from common.geometry import Pose2D
-from intent_fixtures import Cand, cand
+from intent_fixtures import cand
 
 JC = JoystickConfig()
 DT = 1.0 / JC.rate_hz
