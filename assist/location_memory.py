@@ -101,10 +101,10 @@ def remember(previous, fresh, base: Pose2D, cam: CameraConfig, height_m: float, 
       overlaps it. Perception spreads its boxes over the part of a long free edge it sees, so as
       the chair nears the edge they slide along it by up to a box. With `observed` (the frame's
       confirmed table edges, `assist.sensing.observed_segments`), a place counts as seen only
-      where one of them runs across its approach within `match_distance_m` of it. A fresh box that overlaps a
-      holding location is that place seen from a narrower view: it is dropped, and the place
-      keeps its position (and so its identity in the belief), unless it lies within `refine_m` of
-      it (a re-detection). Round a circle the boxes are placed anew each frame and carry no
+      where one of them runs across its approach within `match_distance_m` of it. A fresh box
+      that overlaps a holding location is that place seen from a narrower view: it is dropped,
+      and the place keeps its position (and so its identity in the belief), unless it lies
+      within `refine_m` of it (a re-detection). Round a circle the boxes are placed anew each frame and carry no
       stretch; an overlapping one there is the place's re-detection even where the place's own
       edge point has just left the image.
     - A previous location in view that does not hold is gone when a fresh box overlaps it (the

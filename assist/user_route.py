@@ -82,7 +82,7 @@ class RouteMap:
         for (gx, gy), f in self._fields.items():
             if math.hypot(float(goal_xy[0]) - gx, float(goal_xy[1]) - gy) <= GOAL_REUSE_M:
                 return f
-        g = self._open_near(self.cell(goal_xy))
+        g = self.open_near(self.cell(goal_xy))
         h, w = self.cost.shape
         dist = np.full((h, w), np.inf)
         nxt = np.full((h, w), -1, dtype=np.int64)
@@ -104,7 +104,8 @@ class RouteMap:
         self._fields[(float(goal_xy[0]), float(goal_xy[1]))] = (dist, nxt)
         return dist, nxt
 
-    def _open_near(self, c) -> tuple[int, int]:
+    def open_near(self, c) -> tuple[int, int]:
+        """Cell `c`, or the nearest cell the chair can be in when it cannot be in `c`."""
         if self.cost[c] < np.inf:
             return c
         ii, jj = np.nonzero(np.isfinite(self.cost))
@@ -129,7 +130,7 @@ def route_aim(room: RouteMap, pose: Pose2D, goal_xy, lookahead_m: float) -> tupl
     farthest point of the shortest route within `lookahead_m` that the chair sees in a straight
     line. None when the room holds no route."""
     dist, nxt = room.field_to(goal_xy)
-    c = room._open_near(room.cell(pose.xy))
+    c = room.open_near(room.cell(pose.xy))
     d0 = float(dist[c])
     if not math.isfinite(d0):
         return None
