@@ -71,6 +71,13 @@ class RouteMap:
         h, w = self.cost.shape
         return min(max(i, 0), h - 1), min(max(j, 0), w - 1)
 
+    def cells(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """`cell` of each row of `xy` (N, 2), as index arrays (rows, columns)."""
+        h, w = self.cost.shape
+        j = np.clip(np.round((xy[:, 0] - self.origin_xy[0]) / self.resolution_m).astype(int), 0, w - 1)
+        i = np.clip(np.round((xy[:, 1] - self.origin_xy[1]) / self.resolution_m).astype(int), 0, h - 1)
+        return i, j
+
     def point(self, cell) -> np.ndarray:
         return np.array([self.origin_xy[0] + cell[1] * self.resolution_m, self.origin_xy[1] + cell[0] * self.resolution_m])
 
@@ -120,7 +127,7 @@ class RouteMap:
         or docked under a top, a goal beside a chair), never come closer than the nearer end?"""
         a, b = np.asarray(a, float), np.asarray(b, float)
         n = max(2, int(math.ceil(float(np.hypot(*(b - a))) / (0.5 * self.resolution_m))) + 1)
-        c = np.array([self.clear_m[self.cell(a + k * (b - a))] for k in np.linspace(0.0, 1.0, n)])
+        c = self.clear_m[self.cells(a + np.linspace(0.0, 1.0, n)[:, None] * (b - a))]
         need = max(min(0.5 * self.route_width_m, c[0], c[-1]) - 0.5 * self.resolution_m, 0.5 * self.resolution_m)
         return bool(np.all(c >= need))
 

@@ -94,3 +94,11 @@ def test_room_of_moves_the_furniture_into_the_users_frame_and_skips_what_hangs_o
     assert not np.isfinite(shifted.cost[shifted.cell((0.5, 0.0))])   # the table, moved 1 m toward -x
     assert shifted.cost[shifted.cell((1.5, 0.0))] == 1.0
     assert shifted.cost[shifted.cell((-2.5, 0.0))] == 1.0            # the shelf does not block the floor
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(st.floats(-4, 4), st.floats(-4, 4)), min_size=1, max_size=20))
+def test_cells_of_many_points_are_the_cells_of_each(points):
+    room = RouteMap.of_footprints([box(-0.5, -0.5, 0.5, 0.5)], HALF_WIDTH, BOUNDS)
+    i, j = room.cells(np.array(points, float))
+    assert list(zip(i.tolist(), j.tolist())) == [room.cell(p) for p in points]
