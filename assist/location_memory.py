@@ -46,31 +46,28 @@ def in_view(location: Pose2D, height_m: float, base: Pose2D, cam: CameraConfig) 
     return abs(x) <= tx * z and abs(y) <= ty * z
 
 
+def _to_segment_m(p: np.ndarray, a, b) -> float:
+    """Distance from point `p` to the segment a-b."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    d = b - a
+    n2 = float(d @ d)
+    k = 0.0 if n2 < 1e-12 else min(1.0, max(0.0, float((p - a) @ d) / n2))
+    return float(np.hypot(*(p - (a + k * d))))
+
+
 def on_stretch(location: Pose2D, stretch, tol_m: float) -> bool:
     """Does `location` lie, within `tol_m`, on one of the segments of `stretch`?"""
-    p = location.xy
-    for a, b in stretch:
-        a, b = np.asarray(a, float), np.asarray(b, float)
-        d = b - a
-        n2 = float(d @ d)
-        k = 0.0 if n2 < 1e-12 else min(1.0, max(0.0, float((p - a) @ d) / n2))
-        if float(np.hypot(*(p - (a + k * d)))) <= tol_m:
-            return True
-    return False
+    return any(_to_segment_m(location.xy, a, b) <= tol_m for a, b in stretch)
 
 
 def edge_observed(location: Pose2D, segments, dist_m: float, heading_rad: float) -> bool:
     """Did the frame confirm a table edge at `location`: a segment of `segments` within `dist_m` of
     its edge point, running across its approach (perpendicular to its heading within `heading_rad`)?"""
-    p, h = location.xy, location.heading
+    h = location.heading
     for a, b in segments:
-        a, b = np.asarray(a, float), np.asarray(b, float)
-        d = b - a
+        d = np.asarray(b, float) - np.asarray(a, float)
         n = float(np.hypot(*d))
-        if n < 1e-9 or abs(float(d @ h)) / n > math.sin(heading_rad):
-            continue
-        k = min(1.0, max(0.0, float((p - a) @ d) / (n * n)))
-        if float(np.hypot(*(p - (a + k * d)))) <= dist_m:
+        if n >= 1e-9 and abs(float(d @ h)) / n <= math.sin(heading_rad) and _to_segment_m(location.xy, a, b) <= dist_m:
             return True
     return False
 
@@ -104,9 +101,9 @@ def remember(previous, fresh, base: Pose2D, cam: CameraConfig, height_m: float, 
       where one of them runs across its approach within `match_distance_m` of it. A fresh box
       that overlaps a holding location is that place seen from a narrower view: it is dropped,
       and the place keeps its position (and so its identity in the belief), unless it lies
-      within `refine_m` of it (a re-detection). Round a circle the boxes are placed anew each frame and carry no
-      stretch; an overlapping one there is the place's re-detection even where the place's own
-      edge point has just left the image.
+      within `refine_m` of it (a re-detection). Round a circle the boxes are placed anew each
+      frame and carry no stretch; an overlapping one there is the place's re-detection even where
+      the place's own edge point has just left the image.
     - A previous location in view that does not hold is gone when a fresh box overlaps it (the
       fresh one stands for the place), or once it has been missed `max_misses` times in a row (a
       chair pushed in, a spurious detection; one frame that sees only part of an edge is not

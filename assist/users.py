@@ -298,13 +298,15 @@ class SteeringUser:
         """The clean command toward `goal` (no delay or disturbance). With a `room`, a user whose
         straight way to the staging pose is blocked takes the way round (assist/user_route.py)."""
         s = self.spec
-        dist, err = approach_guide(pose, goal, s.lookahead_m, s.corridor_m, s.clearance_m, 0.0, s.side_factor)
+        way = None
         if self.room is not None and not self.room.clear_line(pose.xy, goal.staging_pose.xy):
             way = route_aim(self.room, pose, goal.staging_pose.xy, s.route_lookahead_m)
-            if way is not None:
-                d = way[1] - pose.xy
-                err = angle_diff(math.atan2(d[1], d[0]), pose.yaw_rad)
-                dist = way[0] + float(np.hypot(*(goal.location.xy - goal.staging_pose.xy)))
+        if way is not None:
+            d = way[1] - pose.xy
+            err = angle_diff(math.atan2(d[1], d[0]), pose.yaw_rad)
+            dist = way[0] + float(np.hypot(*(goal.location.xy - goal.staging_pose.xy)))
+        else:
+            dist, err = approach_guide(pose, goal, s.lookahead_m, s.corridor_m, s.clearance_m, 0.0, s.side_factor)
         if dist <= s.stop_distance_m:
             return 0.0, 0.0
         turn = float(np.clip(s.turn_gain_per_rad * err, -1.0, 1.0))
