@@ -6,7 +6,7 @@ import dataclasses
 
 import numpy as np
 
-from assist.episode import Episode
+from assist.docking.episode import Episode
 from assist.stack import Stack, load_stack
 from common.geometry import Pose2D
 from planning.validity import StateValidity

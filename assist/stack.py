@@ -5,8 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from assist.controller import ControllerConfig
-from assist.episode_config import EpisodeConfig
+from assist.docking.controller import ControllerConfig
+from assist.docking.config import EpisodeConfig
 from common.config import CONFIG_DIR, load_stage
 from common.robot import CameraConfig, WheelchairConfig
 from perception.config import PerceptionConfig

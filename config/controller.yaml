@@ -1,4 +1,4 @@
-# Trajectory tracking (assist/controller.py, Kanayama et al. 1990, "A stable tracking control
+# Trajectory tracking (assist/docking/controller.py, Kanayama et al. 1990, "A stable tracking control
 # method for an autonomous mobile robot").
 rate_hz: 50.0           # a powered-wheelchair controller's usual 50 Hz loop; the planner samples at the same rate
 # Gains: critically damped along-track (K_x), and K_y = K_theta^2 / 4 for a critically damped
@@ -10,7 +10,7 @@ k_theta_per_m: 7.0
 max_speed_mps: 0.8      # above the planner's 0.6 m/s so feedback has headroom
 max_turn_radps: 1.2     # above the planner's 0.8 rad/s, same reason
 # Settling after the trajectory ends: a straight creep along the chair's heading removes the
-# along-track error only (assist/controller.py settle). 1 cm is a third of the 3 cm docking target
+# along-track error only (assist/docking/controller.py settle). 1 cm is a third of the 3 cm docking target
 # (config/episode.yaml); cross-track and heading errors are judged by the episode, never steered out here.
 settle_position_m: 0.01
 settle_timeout_s: 3.0

@@ -1,4 +1,4 @@
-# One docking episode (assist/episode.py).
+# One docking episode (assist/docking/episode.py).
 perception: perceived       # perceived: the perception pipeline; oracle: the exact seats and solids
 choose: nearest             # nearest free location, or intent (a user's joystick input picks it)
 allow_unobserved: false     # never drive to a location whose knee space the camera did not see
@@ -15,14 +15,14 @@ refine: true
 match_distance_m: 0.30
 match_heading_deg: 20.0
 refine_max_shift_m: 0.15
-# Refine once, on reaching the staging pose (assist/episode.py _refine_due): there the dock pose's
+# Refine once, on reaching the staging pose (assist/docking/episode.py _refine_due): there the dock pose's
 # error across the edge measured 0.3-0.5 cm and < 0.7 deg over six shipped scenes, against 1.5-3 cm and
 # up to 5 deg from 1-1.5 m further back. The monitor runs at 2 Hz, so the chair is at most 0.1 m past the
 # staging pose (at the 0.2 m/s approach speed) when it looks; 0.3 m past it the error is still 0.1-0.2 cm,
 # and the front is then still 0.12 m short of the edge.
 refine_window_m: 0.3
 map_half_size_m: 6.0
-# Obstacle evidence from each frame (assist/sensing.py map_points). The camera pose comes from 2-D
+# Obstacle evidence from each frame (assist/docking/sensing.py map_points). The camera pose comes from 2-D
 # odometry, but the body pitches 0.1-0.3 deg on its casters when it speeds up or brakes: at 3.5 m that
 # lifts the floor by 1-2 cm, and its noise tail then crosses the planner's 3 cm floor clearance, leaving
 # phantom obstacles in the merged map that stopped the chair for nothing (5 of 6 seeds driving round

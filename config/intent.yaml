@@ -1,5 +1,5 @@
-# Intent inference and shared control (assist/intent.py, assist/shared_control.py; field
-# meanings in assist/intent_config.py and docs/users.md).
+# Intent inference and shared control (assist/intent/belief.py, assist/intent/blend.py; field
+# meanings in assist/intent/config.py and docs/users.md).
 #
 # Where a number below is a modelling choice, it says so. "Measured" means
 # `dockassist experiment intent-sweep --layouts 150` (seed 0; docs/users.md): 150 random layouts
@@ -65,7 +65,7 @@ belief:
   # Look-ahead over which a command's effect on the cost is measured (the likelihood is then a
   # rate, independent of the sampling rate). Modelling choice: about one reaction time.
   horizon_s: 0.5
-  # Default cost-to-go (assist/intent_geometry.py): distance to go along the cheapest route +
+  # Default cost-to-go (assist/intent/geometry.py): distance to go along the cheapest route +
   # heading_weight_m * (1 - cos heading error); (1 - cos) is smooth at zero, so jitter about the
   # right heading is not evidence against the location aimed at. Earlier sweep: 0.5 committed
   # wrongly in 3 % of episodes but a 125 deg change of mind took 2.3 s to reach the top; 1.0 took
@@ -115,7 +115,7 @@ belief:
   # (turn - clip(gain * error))^2 committed sooner but wrongly in 6-12 % of episodes, and made the
   # alternating-ambiguous-input test switch once.
   turn_toward_nats_per_s: 2.5
-  turn_gain_per_rad: 1.5      # the steering users' (assist/users.py, every config/users/ file)
+  turn_gain_per_rad: 1.5      # the steering users' (assist/users/scripted.py, every config/users/ file)
   turn_lag_s: 0.15
   # Guards against runaway confidence. Tempering: no location gains or loses more than this
   # many nats per second (a straight run at full speed gives 0.8 m/s * 4.5 = 3.6).
@@ -183,7 +183,7 @@ shared_control:
   # Cancel at once when the user pushes at least half-way in a direction more than 120 deg from
   # the robot's command (cosine below -0.5) in the normalised command space; blending resumes
   # once the user's command is back within 60 deg of the robot's (cosine 0.5) for 0.5 s, or when
-  # the belief commits to another location. Measured with assist/shared_episode.py (steer user,
+  # the belief commits to another location. Measured with assist/shared_control/loop.py (steer user,
   # seed 1, 8 episodes on 6 scenes): a forward push with no consent rule cancelled on the plan's
   # first reverse segment; with it, a -0.2 cancel (100 deg) still cancelled on a re-plan's
   # sudden turn and 4 docked; with -0.5 and resuming at 0.5, 5 docked (the other three end in

@@ -151,7 +151,7 @@ floor_clear_max_points: 20
 floor_clear_min_observed: 0.5
 # A location whose clear floor space is seen blocked (the chair cannot stand in front of it):
 # "keep" reports it with floor_clear false and confidence 0 (the ground truth scores the box alone,
-# assist/scoring.py; the closed loop drives only to locations not seen blocked); "keep_free" (default)
+# assist/evaluation/scoring.py; the closed loop drives only to locations not seen blocked); "keep_free" (default)
 # does so when what the camera saw of its knee space speaks for it: the box was seen free (status
 # free), or more of it was seen empty than lies hidden behind something standing beneath the top
 # (hidden_fraction < observed_fraction; the top's own shadow counts for neither). It drops the rest,

@@ -8,7 +8,7 @@ or one JSON document (--json). --png draws the episode, --gif animates it.
 
 With --user NAME|FILE a scripted user (config/users/, docs/users.md) drives with the joystick
 instead: intent inference works out which perceived location they head for and shared control
-blends the planner's command in (assist/shared_episode.py); --unassisted lets the user drive
+blends the planner's command in (assist/shared_control/loop.py); --unassisted lets the user drive
 alone. --to INDEX then aims a steering user at that oracle seat; --png draws the belief over time.
 Exit status: 0 docked without touching anything, 1 any other outcome, 2 bad input.
 """
@@ -109,7 +109,7 @@ def summary_lines(result, scene, where: str, perception: str, seed: int) -> list
 
 
 def write_pictures(result, scene, truth, chair, png: str | None, gif: str | None, subtitle: str) -> list[str]:
-    from assist.draw_episode import draw_episode, write_episode_gif
+    from assist.draw.episode import draw_episode, write_episode_gif
     written = []
     if png:
         written.append(str(draw_episode(result, scene, truth, chair, png, subtitle=subtitle)))
@@ -182,7 +182,7 @@ def aim_user(spec, seat):
     """A steering user aimed at the oracle seat `seat` (--to); other kinds have no target."""
     import dataclasses
 
-    from assist.users import SteeringUserSpec, TargetSpec
+    from assist.users.scripted import SteeringUserSpec, TargetSpec
     if not isinstance(spec, SteeringUserSpec):
         raise InputError(f"--to with --user: a {spec.kind!r} user has no target to aim; --to needs a `kind: steer` user")
     return dataclasses.replace(spec, target=TargetSpec(near_xy_m=(seat.location.x_m, seat.location.y_m)))
@@ -215,10 +215,10 @@ def user_summary_lines(r, scene, where: str, user: str, seed: int) -> list[str]:
 
 
 def run_user(args) -> int:
-    from assist.draw_belief import draw_belief
-    from assist.shared_episode import run_shared_episode
+    from assist.draw.belief import draw_belief
+    from assist.shared_control.loop import run_shared_episode
     from assist.stack import load_stack
-    from assist.users import load_user
+    from assist.users.scripted import load_user
     from sim.oracle import ground_truth
     from sim.scene import load_scene
 

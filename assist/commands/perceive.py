@@ -32,7 +32,7 @@ def register(subparsers) -> None:
 def run(args) -> int:
     if args.scene:
         try:
-            from assist.perceive_scene import perceive_scene
+            from assist.evaluation.perceive_scene import perceive_scene
         except ImportError:
             raise InputError("scene input not available in this build; use --cloud FILE") from None
         return perceive_scene(args)

@@ -99,7 +99,7 @@ def register(sub):
 def belief_settings(items: list[str] | None, over: dict | None = None):
     """config/intent.yaml with the `--set FIELD=VALUE` belief fields replaced (`over`: those
     fields already parsed by `belief_overrides`), validated."""
-    from assist.intent_config import IntentConfig, load_intent_config
+    from assist.intent.config import IntentConfig, load_intent_config
     from common.config import from_dict, to_dict
     stage = load_intent_config()
     over = belief_overrides(items) if over is None else over
@@ -119,7 +119,7 @@ def episode_seed(base: int, *keys: str) -> int:
 
 
 def level_user(level: NoiseLevel):
-    from assist.users import load_user
+    from assist.users.scripted import load_user
     spec = load_user(level.base_user)
     return dataclasses.replace(spec, description=level.doc, **dict(level.overrides))
 
@@ -127,20 +127,20 @@ def level_user(level: NoiseLevel):
 def change_user(level_name: str | None):
     """config/users/change_mind.yaml, or the steering user of a noise level, who then changes their mind
     (the targets and the change instant are set per episode)."""
-    from assist.users import load_user
+    from assist.users.scripted import load_user
     if level_name is None:
         return load_user(CHANGE_USER)
     return level_user(next(lv for lv in LEVELS if lv.name == level_name))
 
 
 def aimed_at(spec, seat):
-    from assist.users import TargetSpec
+    from assist.users.scripted import TargetSpec
     return dataclasses.replace(spec, target=TargetSpec(near_xy_m=(seat.location.x_m, seat.location.y_m)))
 
 
 def changing_user(spec, first, second, at_s: float | None):
     """`spec` aimed at `first`, changing to `second` at `at_s` (never when None)."""
-    from assist.users import TargetChange, TargetSpec
+    from assist.users.scripted import TargetChange, TargetSpec
     changes = () if at_s is None else (
         TargetChange(at_s=at_s, target=TargetSpec(near_xy_m=(second.location.x_m, second.location.y_m))),)
     return dataclasses.replace(aimed_at(spec, first), changes=changes)
@@ -162,8 +162,8 @@ def seen_seats(labels) -> list[str]:
 
 def choose_start(scene, truth, stack, seed: int):
     """(start name, pose, seats seen) of the start whose first frame shows the most seats."""
-    from assist.shared_episode import run_shared_episode
-    from assist.users import NoInputUserSpec
+    from assist.shared_control.loop import run_shared_episode
+    from assist.users.scripted import NoInputUserSpec
     usable = {s.id for s in truth.seats if s.dock_free and s.floor_clear}
     best = None
     for name, pose in starts(scene):
@@ -269,7 +269,7 @@ def run(args) -> int:
     from assist.cli import emit_json
     from assist.experiments._intent_report import (EPISODE_COLUMNS, BELIEF_COLUMNS, pick_examples, print_report,
                                                    summarise_all)
-    from assist.shared_episode import run_shared_episode
+    from assist.shared_control.loop import run_shared_episode
     from assist.stack import load_stack
     from common.config import to_dict
     from sim.oracle import ground_truth
@@ -360,7 +360,7 @@ def run(args) -> int:
            "follow_within_s": FOLLOW_WITHIN_S, "setups": setups, **summarise_all(rows, kinds, FOLLOW_WITHIN_S),
            "wall_s": time.perf_counter() - t0, "episodes": rows, "files": []}
     if out_dir is not None:
-        from assist.draw_belief import draw_belief_examples, draw_intent_summary
+        from assist.draw.belief import draw_belief_examples, draw_intent_summary
         try:
             write_csv(rows, out_dir / "episodes.csv", EPISODE_COLUMNS)
             write_csv(beliefs, out_dir / "beliefs.csv", BELIEF_COLUMNS)

@@ -51,7 +51,7 @@ def _parse_value(text: str):
 
 def parse_settings(items: list[str] | None, grid: bool) -> list[tuple[str, list]]:
     """[(field, [values])] from `field=v` (`--set`) or `field=v1,v2,...` (`--grid`) words."""
-    from assist.intent_config import IntentConfig
+    from assist.intent.config import IntentConfig
     names = {f.name for f in dataclasses.fields(IntentConfig)}
     out = []
     for item in items or ():
@@ -69,7 +69,7 @@ def parse_settings(items: list[str] | None, grid: bool) -> list[tuple[str, list]
 def configs(fixed: list[tuple[str, list]], grid: list[tuple[str, list]]) -> list[dict]:
     """Every setting to run: the fixed fields with each combination of the grid's values, each
     validated now (a bad value is reported by its field before anything runs)."""
-    from assist.intent_config import IntentConfig, load_intent_config
+    from assist.intent.config import IntentConfig, load_intent_config
     from common.config import from_dict, to_dict
     from common.errors import ConfigError
     base = to_dict(load_intent_config().belief)
@@ -88,9 +88,9 @@ def configs(fixed: list[tuple[str, list]], grid: list[tuple[str, list]]) -> list
 def drive(places, start, spec, cfg, joystick, rng: np.random.Generator) -> list[tuple]:
     """One unassisted approach: [(t_s, top, committed, input)] at every joystick sample until the
     user is finished (or TIMEOUT_S)."""
-    from assist.intent import initial_belief
-    from assist.joystick import is_input, to_velocity, unicycle_step
-    from assist.users import SteeringUser
+    from assist.intent.belief import initial_belief
+    from assist.intent.joystick import is_input, to_velocity, unicycle_step
+    from assist.users.scripted import SteeringUser
     user, b, pose, dt = SteeringUser(spec), initial_belief(places, cfg, joystick), start, 1.0 / joystick.rate_hz
     trace = []
     for k in range(int(round(TIMEOUT_S / dt))):
@@ -138,7 +138,7 @@ def change_metrics(trace, second: int, at_s: float) -> dict:
 @functools.lru_cache(maxsize=1)
 def _shipped():
     """(intent stage config, wheelchair config, perception's box width), read once per worker process."""
-    from assist.intent_config import load_intent_config
+    from assist.intent.config import load_intent_config
     from assist.stack import load_stack
     stack = load_stack()
     return load_intent_config(), stack.chair, stack.perception.box_width_m
@@ -147,7 +147,7 @@ def _shipped():
 def run_task(task: Task) -> dict:
     from assist.experiments._sweep_layouts import random_layout, random_start
     from assist.experiments.intent import CHANGE_AFTER_COMMIT_S, LEVELS, level_user
-    from assist.users import TargetChange, TargetSpec
+    from assist.users.scripted import TargetChange, TargetSpec
     stage, chair, box_width_m = _shipped()
     cfg = dataclasses.replace(stage.belief, **task.config)
     rng = np.random.default_rng(task.seed)

@@ -24,7 +24,7 @@ import numpy as np
 from common.errors import InputError
 
 METHODS = ("vertical_histogram", "ransac")
-# Clear floor space of the true positives (assist.scoring.floor_agreement), beside the headline counts.
+# Clear floor space of the true positives (assist.evaluation.scoring.floor_agreement), beside the headline counts.
 FLOOR_COUNTS = ("tp_floor_blocked_truth", "tp_floor_blocked", "agree", "missed_block", "extra_block", "unseen")
 _SUMMED = ("seats", "safe", "tp", "tn", "fp", "fn", "duplicates", "unobserved_seats", "unobserved_detections",
            "detections", "fn_edge_out_of_view", "free_tp", "free_tn", "free_fp", "free_fn",
@@ -49,7 +49,7 @@ def register(sub):
 
 
 def frame_row(scene, view, run, seed, method, judged, free, diag, pcfg) -> dict:
-    from assist.scoring import floor_agreement
+    from assist.evaluation.scoring import floor_agreement
     s, res, f = judged.score, judged.result, free.score
     out_of_view = sum(1 for m in diag["missed_seats"] if m["edge_in_view"] < pcfg.min_edge_support)
     floor = floor_agreement(res.candidates, s.labels)
@@ -153,7 +153,7 @@ def run(args) -> int:
     from assist.cli import emit_json
     from assist.experiments._table2_report import (PAPER_TABLE2, paper_summary, print_summary, print_table,
                                                    write_chart, write_csv)
-    from assist.perceive_scene import diagnosis, frame_rngs, judge, noise_key, rescore, scene_view
+    from assist.evaluation.perceive_scene import diagnosis, frame_rngs, judge, noise_key, rescore, scene_view
     from common.config import load_stage
     from common.robot import CameraConfig, WheelchairConfig
     from perception.config import load_perception_config
@@ -202,7 +202,7 @@ def run(args) -> int:
                               f"{row['perceive_ms']:.0f} ms" + (f"  FP: {row['fp_reasons']}" if row["fp"] else ""),
                               file=sys.stderr, flush=True)
     doc = {"experiment": "paper-table2", "runs": args.runs, "seed": args.seed, "methods": list(methods),
-           "scoring": "assist.scoring (docs/architecture.md, Perception: what is reported, and how it is scored): TP "
+           "scoring": "assist.evaluation.scoring (docs/architecture.md, Perception: what is reported, and how it is scored): TP "
                       "within 0.10 m of a true edge, heading within 10 deg, box free; unobserved seats and detections "
                       "counted apart; the clear floor space of the TPs judged beside the counts (summary 'floor')",
            "perception": {"floor_blocked": base_cfg.floor_blocked, "min_edge_support": base_cfg.min_edge_support},

@@ -1,6 +1,6 @@
 """`dockassist experiment perception-errors`: how errors in the perceived docking location change
 docking. Every perceived location (every frame, the refinement at the staging pose included) is
-shifted along its edge, pushed under it and turned by a bias (assist/perturb.py); the chair then
+shifted along its edge, pushed under it and turned by a bias (assist/docking/perturb.py); the chair then
 docks where that erroneous perception says. Perception itself can be exact (oracle, the default:
 the error is then exactly the injected one) or the real pipeline with its own errors on top."""
 
@@ -39,7 +39,7 @@ def register(sub):
 
 def run(args) -> int:
     from assist.cli import emit_json
-    from assist.perturb import LocationError
+    from assist.docking.perturb import LocationError
     from assist.runner import run_episode
     from assist.stack import load_stack
     from sim.scene import load_scene

@@ -43,7 +43,7 @@ def run(args) -> int:
     from assist.cli import emit_json
     from assist.experiments._table2_report import precision_recall, write_csv
     from assist.experiments.paper_table2 import frame_row, output_dir
-    from assist.perceive_scene import diagnosis, frame_rngs, judge, noise_key, rescore, scene_view
+    from assist.evaluation.perceive_scene import diagnosis, frame_rngs, judge, noise_key, rescore, scene_view
     from common.config import load_stage
     from common.robot import CameraConfig, WheelchairConfig
     from perception.config import load_perception_config

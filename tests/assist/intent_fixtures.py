@@ -17,6 +17,6 @@ class Cand:
 def cand(x, y, yaw, sid, free_stretch=(), edge_span_m=()):
     """A location at (x, y) heading `yaw`, its staging pose 0.97 m back on the approach line;
     `free_stretch`: its edge's free box-centre segments in its frame, `edge_span_m`: how far its
-    top reaches along the edge (assist/sensing.py)."""
+    top reaches along the edge (assist/docking/sensing.py)."""
     loc = Pose2D(x, y, yaw)
     return Cand(loc, loc.advanced(-0.97), sid, tuple(free_stretch), tuple(edge_span_m))

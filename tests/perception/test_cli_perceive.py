@@ -52,11 +52,11 @@ def test_user_errors_exit_2_with_one_line(argv, expect, capsys):
 
 
 def test_scene_input_hook(capsys, monkeypatch):
-    """--scene goes to assist.perceive_scene when it exists, else a clear error."""
+    """--scene goes to assist.evaluation.perceive_scene when it exists, else a clear error."""
     import importlib.util
     code = main(["perceive", "--scene", "no_such_scene_name"])
     err = capsys.readouterr().err
-    if importlib.util.find_spec("assist.perceive_scene") is None:
+    if importlib.util.find_spec("assist.evaluation.perceive_scene") is None:
         assert code == 2 and "scene input not available" in err
     else:
         assert code == 2 and err.strip()

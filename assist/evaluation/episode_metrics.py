@@ -1,0 +1,103 @@
+"""What one episode measured: outcome, chosen and intended location, final error against the
+oracle's exact dock pose, clearance, collisions, path, timing."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from assist.evaluation.truth_match import seat_for
+from common.geometry import Pose2D, angle_diff
+
+
+@dataclass(frozen=True)
+class SeenLocation:
+    """A docking location the episode perceived at its start, in the world frame (for pictures and reports)."""
+
+    key: str
+    location: Pose2D
+    status: str        # free / unobserved
+    confidence: float
+
+    def to_dict(self) -> dict:
+        return {"key": self.key, "location": self.location.to_dict(), "status": self.status,
+                "confidence": self.confidence}
+
+
+@dataclass(frozen=True)
+class EpisodeResult:
+    outcome: str
+    reason: str
+    success: bool                   # docked and no collision
+    chosen: str | None              # candidate key
+    chosen_location_world: Pose2D | None
+    seat: str | None                # the oracle seat the chosen location stands for (assist/evaluation/truth_match.py)
+    intended: str | None
+    lateral_error_m: float | None   # true final pose vs that seat's exact dock pose, across the approach line
+    longitudinal_error_m: float | None
+    heading_error_deg: float | None
+    min_clearance_m: float | None   # chair footprint to the nearest obstacle (exact map), over the track
+    collisions: tuple = ()
+    path_length_m: float = 0.0      # driven (true track)
+    reverse_m: float = 0.0
+    cusps: int = 0                  # gear changes driven
+    duration_s: float = 0.0         # simulated
+    wall_s: float = 0.0
+    replans: int = 0
+    tries: int = 0
+    log: tuple = ()
+    perception_ms_median: float | None = None
+    planning_ms_median: float | None = None
+    candidates_world: tuple = ()    # SeenLocation: what the first perception offered, world frame
+    track: object = field(default=None, repr=False, compare=False)
+    outside_free_m: float | None = None   # how far the chosen location lay outside its true free interval
+
+    def to_dict(self) -> dict:
+        d = {k: getattr(self, k) for k in self.__dataclass_fields__ if k != "track"}
+        d["chosen_location_world"] = self.chosen_location_world.to_dict() if self.chosen_location_world else None
+        d["collisions"] = [c.to_dict() for c in self.collisions]
+        d["log"] = [list(e) for e in self.log]
+        d["candidates_world"] = [c.to_dict() for c in self.candidates_world]
+        return d
+
+
+def _gear_changes(track, v_min_mps: float = 0.02) -> int:
+    """Gear changes in the commands sent, ignoring speeds below `v_min_mps` (settling creep)."""
+    signs = [1 if v > 0 else -1 for v, _ in track.cmd if abs(v) >= v_min_mps]
+    return sum(1 for a, b in zip(signs, signs[1:]) if a != b)
+
+
+def _driven(track) -> tuple[float, float]:
+    if len(track.true) < 2:
+        return 0.0, 0.0
+    P = np.array(track.true)
+    d = np.diff(P[:, :2], axis=0)
+    step = np.hypot(d[:, 0], d[:, 1])
+    fwd = np.cos(P[:-1, 2]) * d[:, 0] + np.sin(P[:-1, 2]) * d[:, 1]
+    return float(step.sum()), float(step[fwd < 0].sum())
+
+
+def episode_metrics(ep, outcome: str, reason: str, wall_s: float) -> EpisodeResult:
+    s, w, track = ep.s, ep.w, ep.track
+    ref = lat = lon = head = None
+    if s.chosen_world is not None:
+        ref = seat_for(ep.truth, s.chosen_world, ep.k.chair)
+    if ref is not None:
+        final = w.true_pose().relative_to(ref.dock)
+        lat, lon = final.y_m, final.x_m
+        head = math.degrees(angle_diff(w.true_pose().yaw_rad, ref.dock.yaw_rad))
+    length, rev = _driven(track)
+    clearance = None
+    if getattr(ep, "exact_validity_for", None) is not None and track.true:
+        exact = ep.exact_validity_for([Pose2D(*p) for p in track.true])
+        clearance = min(exact.clearance_m(*p) for p in track.true)
+    med = lambda xs: float(np.median(xs)) if xs else None  # noqa: E731
+    return EpisodeResult(
+        outcome, reason, outcome == "docked" and not track.contacts,
+        s.chosen.key if s.chosen else None, s.chosen_world, ref.seat_id if ref else None,
+        getattr(ep, "intended", None), lat, lon, head, clearance, tuple(track.contacts), length, rev,
+        _gear_changes(track), w.sim_time_s, wall_s, s.replans, s.tries, tuple(s.log),
+        med(s.perception_ms), med(s.planning_ms), tuple(getattr(s, "candidates_world", ())), track,
+        outside_free_m=ref.outside_m if ref else None)
