@@ -303,6 +303,11 @@ class Scene:
         known = ", ".join(v.name for v in self.viewpoints) or "none"
         raise ConfigError(self.source or self.name, "viewpoints", f"no viewpoint named {name!r} (this scene has: {known})")
 
+    def start_pose(self, view: str | None = None):
+        """Where an episode starts: the viewpoint `view` (ConfigError naming the scene file when it has
+        none of that name) or, without one, the wheelchair start."""
+        return self.viewpoint(view).pose if view is not None else self.wheelchair_start.pose
+
     def object_solids(self) -> list[Solid]:
         out = []
         for o in self.objects:

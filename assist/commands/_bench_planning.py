@@ -106,7 +106,7 @@ def _ruckig_us(plans, cfg) -> float:
 
 
 def _run(cfg, chair, n_per_scene: int, seed: int, with_detail: bool):
-    from assist.commands.plan import scene_grid
+    from assist.evaluation.exact_map import scene_grid
     from sim.oracle import ground_truth
     from sim.scene import Scene
     rng = np.random.default_rng(seed)

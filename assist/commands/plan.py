@@ -13,29 +13,15 @@ import sys
 import time
 
 from assist.cli import emit_json
+from assist.evaluation.exact_map import scene_grid
 from common.config import load_stage
 from common.errors import InputError
 from common.geometry import Pose2D
 from common.robot import WheelchairConfig
 from planning.config import PlannerConfig, load_planner_config
-from planning.occupancy import ObstaclePolygon, OccupancyGrid, bounds_around
 from planning.planner import plan_docking
 from planning.reeds_shepp import ompl_modules
 from planning.validity import StateValidity
-
-
-def scene_obstacles(scene) -> list[ObstaclePolygon]:
-    """Every solid of a scene as an exact obstacle prism, labelled 'owner part'."""
-    return [ObstaclePolygon(s.footprint(), s.z_min, s.z_max, f"{s.owner} {s.part}") for s in scene.solids()]
-
-
-def scene_grid(scene, cfg: PlannerConfig, poses=()) -> OccupancyGrid:
-    """An oracle-perfect obstacle map of the scene covering its furniture and `poses`, plus the margin."""
-    obstacles = scene_obstacles(scene)
-    xy = [p for ob in obstacles for p in ob.polygon.tolist()] + [(p.x_m, p.y_m) for p in poses]
-    if not xy:
-        xy = [(scene.wheelchair_start.x_m, scene.wheelchair_start.y_m)]
-    return OccupancyGrid.from_polygons(obstacles, bounds_around(xy, cfg.grid.scene_margin_m), cfg.grid)
 
 
 def parse_pose(text: str, what: str) -> Pose2D:

@@ -98,7 +98,7 @@ def test_default_cost_prefers_forward_docking():
 
 def test_dining_table_queries_from_random_starts():
     scene = dining_scene()
-    from assist.commands.plan import scene_grid
+    from assist.evaluation.exact_map import scene_grid
     dock, staging = front_dock()
     rng = np.random.default_rng(3)
     starts = []
