@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import json
 import pkgutil
 import sys
 
@@ -28,30 +27,13 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-
-
-def emit_json(doc) -> None:
-    """The one JSON document a `--json` run prints on stdout."""
-    json.dump(doc, sys.stdout, indent=2, allow_nan=False, default=_json_default)
-    sys.stdout.write("\n")
-    sys.stdout.flush()
-
-
-def _json_default(o):
-    import numpy as np
-    if isinstance(o, (np.floating, np.integer)):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if hasattr(o, "to_dict"):
-        return o.to_dict()
-    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
-
-
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    # The subcommand's name lands in `args` before its options are read, so that a value refused
+    # while parsing (assist/experiments/_args.py raises InputError there) is reported under its name.
+    args = argparse.Namespace(command=None)
     try:
+        parser.parse_args(argv, namespace=args)
         code = args.func(args)
     except DockassistError as e:
         print(f"dockassist {args.command}: error: {e}", file=sys.stderr)

@@ -19,12 +19,6 @@ def rot2(yaw_rad: float) -> np.ndarray:
     return np.array([[c, -s], [s, c]])
 
 
-def se2_matrix(x_m: float, y_m: float, yaw_rad: float) -> np.ndarray:
-    """3x3 homogeneous transform of a planar pose."""
-    c, s = math.cos(yaw_rad), math.sin(yaw_rad)
-    return np.array([[c, -s, x_m], [s, c, y_m], [0.0, 0.0, 1.0]])
-
-
 def transform_points_2d(xy: np.ndarray, x_m: float, y_m: float, yaw_rad: float) -> np.ndarray:
     """Map (N,2) points from a pose's local frame into the parent frame."""
     return np.asarray(xy, float) @ rot2(yaw_rad).T + (x_m, y_m)

@@ -1,6 +1,5 @@
 # One docking episode (assist/docking/episode.py).
 perception: perceived       # perceived: the perception pipeline; oracle: the exact seats and solids
-choose: nearest             # nearest free location, or intent (a user's joystick input picks it)
 allow_unobserved: false     # never drive to a location whose knee space the camera did not see
 retries: 2
 timeout_s: 120.0
@@ -22,7 +21,7 @@ refine_max_shift_m: 0.15
 # and the front is then still 0.12 m short of the edge.
 refine_window_m: 0.3
 map_half_size_m: 6.0
-# Obstacle evidence from each frame (assist/docking/sensing.py map_points). The camera pose comes from 2-D
+# Obstacle evidence from each frame (assist/docking/map_update.py map_points). The camera pose comes from 2-D
 # odometry, but the body pitches 0.1-0.3 deg on its casters when it speeds up or brakes: at 3.5 m that
 # lifts the floor by 1-2 cm, and its noise tail then crosses the planner's 3 cm floor clearance, leaving
 # phantom obstacles in the merged map that stopped the chair for nothing (5 of 6 seeds driving round

@@ -196,7 +196,7 @@ def plan_docking(validity, start: Pose2D, dock: Pose2D, staging: Pose2D,
     t2 = time.perf_counter()
     timings["direct"] = (t2 - t1) * 1e3
     if found is None:
-        if hasattr(validity, "surely_disconnected") and validity.surely_disconnected(start, staging):
+        if validity.surely_disconnected(start, staging):
             raise NoPathFound(start, staging, "the start and the staging pose lie in separate free regions: no gap "
                               "as wide as the chair's base joins them (walls or furniture enclose one of them)")
         deadline = t2 + sc.time_budget_s

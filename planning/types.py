@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Protocol
 
 import numpy as np
 
@@ -18,15 +17,6 @@ def _frozen(a, dtype=float) -> np.ndarray:
     a = np.array(a, dtype=dtype)
     a.setflags(write=False)
     return a
-
-
-class Validity(Protocol):
-    """What the planner needs to know of the world (as OMPL's StateValidityChecker)."""
-
-    resolution_m: float
-    bounds: tuple[float, float, float, float]   # usable (x_min, y_min, x_max, y_max) of the base origin
-
-    def is_valid(self, x: float, y: float, yaw: float) -> bool: ...
 
 
 @dataclass(frozen=True)
@@ -167,10 +157,6 @@ class Trajectory:
     @property
     def duration_s(self) -> float:
         return float(self.t_s[-1])
-
-    @property
-    def piece_boundaries_s(self) -> tuple[float, ...]:
-        return tuple(p.t0_s for p in self.pieces) + (self.duration_s,)
 
     @property
     def poses(self) -> np.ndarray:

@@ -1,4 +1,5 @@
-"""The mast depth camera: its pose, PyBullet rendering, and depth images as point clouds.
+"""The mast depth camera: PyBullet rendering, and depth images as point clouds (its pose on the
+mast is common/camera_mount.py).
 
 Frames: the camera link uses the body convention (x forward, y left, z up; positive pitch turns
 x down). The optical frame, in which clouds come out, has z forward, x right, y down.
@@ -11,14 +12,12 @@ coordinates u = c + 0, v = r + 1 (measured against known geometry: see tests/sim
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 import pybullet as p
 
 from common.errors import InputError
-from common.geometry import Pose2D
 from common.robot import CameraConfig
 
 Intrinsics = tuple[float, float, float, float]  # fx, fy, cx, cy in pixels
@@ -26,43 +25,6 @@ Intrinsics = tuple[float, float, float, float]  # fx, fy, cx, cy in pixels
 # Pixel coordinates of column 0 / row 0 in the TINY renderer's depth buffer.
 TINY_PIXEL_OFFSET_U = 0.0
 TINY_PIXEL_OFFSET_V = 1.0
-
-# Camera link (x fwd, y left, z up) -> optical (x right, y down, z fwd): columns are the optical axes.
-R_LINK_OPTICAL = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
-
-
-def _rot_rpy(roll: float, pitch: float, yaw: float) -> np.ndarray:
-    """URDF convention: fixed-axis roll about x, then pitch about y, then yaw about z."""
-    cr, sr = math.cos(roll), math.sin(roll)
-    cp, sp = math.cos(pitch), math.sin(pitch)
-    cy, sy = math.cos(yaw), math.sin(yaw)
-    rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
-    ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
-    rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
-    return rz @ ry @ rx
-
-
-def mount_transform(cam: CameraConfig) -> np.ndarray:
-    """4x4 T_base_link of the camera link on the mast."""
-    T = np.eye(4)
-    T[:3, :3] = _rot_rpy(math.radians(cam.roll_deg), math.radians(cam.pitch_deg), math.radians(cam.yaw_deg))
-    T[:3, 3] = (cam.mount_x_m, cam.mount_y_m, cam.mount_z_m)
-    return T
-
-
-def optical_from_link(T_world_link: np.ndarray) -> np.ndarray:
-    """T_world_optical from the camera link's world pose."""
-    T = np.array(T_world_link, dtype=float, copy=True)
-    T[:3, :3] = T[:3, :3] @ R_LINK_OPTICAL
-    return T
-
-
-def camera_pose_world(base: Pose2D, cam: CameraConfig) -> np.ndarray:
-    """4x4 T_world_optical for a wheelchair standing level at `base` (optical -> world)."""
-    c, s = math.cos(base.yaw_rad), math.sin(base.yaw_rad)
-    T_wb = np.array([[c, -s, 0, base.x_m], [s, c, 0, base.y_m], [0, 0, 1, 0], [0, 0, 0, 1]], float)
-    return optical_from_link(T_wb @ mount_transform(cam))
-
 
 def backproject(depth_m: np.ndarray, intrinsics: Intrinsics) -> np.ndarray:
     """(H,W) depth along the optical axis -> (H,W,3) float32 points in the optical frame (NaN stays NaN)."""

@@ -15,8 +15,9 @@ import pybullet as p
 from common.config import load_stage
 from common.errors import InputError
 from common.geometry import Pose2D
+from common.camera_mount import optical_from_link
 from common.robot import CameraConfig, WheelchairConfig
-from sim.camera import DepthFrame, backproject, check_resolution, optical_from_link, render_depth_m
+from sim.camera import DepthFrame, backproject, check_resolution, render_depth_m
 from sim.kinect_noise import ideal_depth, kinect_noise
 from sim.odometry import WheelOdometry
 from sim.scene import Scene
@@ -173,12 +174,6 @@ class World:
     @property
     def wheel_command(self) -> tuple[float, float]:
         return self._wheel_cmd
-
-    def wheel_speeds(self) -> tuple[float, float]:
-        """Measured (left, right) wheel speeds in rad/s."""
-        s = p.getJointStates(self.chair.body_id, [self.chair.left_wheel_joint, self.chair.right_wheel_joint],
-                             physicsClientId=self._live())
-        return s[0][1], s[1][1]
 
     def _wheel_angles(self) -> tuple[float, float]:
         s = p.getJointStates(self.chair.body_id, [self.chair.left_wheel_joint, self.chair.right_wheel_joint],

@@ -10,17 +10,12 @@ import time
 
 import numpy as np
 
+from assist.commands._timing import ms_summary
 from common.config import load_stage
 from common.robot import CameraConfig, WheelchairConfig
-from sim.camera import camera_pose_world
+from common.camera_mount import camera_pose_world
 from sim.oracle import ground_truth, load_oracle_config, observe
 from sim.scene import load_scene, shipped_scenes
-
-
-def _ms(samples_s: list[float]) -> dict:
-    ms = [1e3 * s for s in samples_s]
-    return {"median_ms": round(statistics.median(ms), 2), "min_ms": round(min(ms), 2), "max_ms": round(max(ms), 2),
-            "n": len(ms)}
 
 
 def bench_oracle(quick: bool) -> dict:
@@ -36,7 +31,7 @@ def bench_oracle(quick: bool) -> dict:
             t0 = time.perf_counter()
             truth = ground_truth(sc, chair, cfg)
             times.append(time.perf_counter() - t0)
-        per_scene[name] = {**_ms(times), "seats": len(truth.seats)}
+        per_scene[name] = {**ms_summary(times), "seats": len(truth.seats)}
         depth = np.full((cam.height_px, cam.width_px), 10.0, np.float32)  # an empty view: every sample is tested
         T = camera_pose_world(sc.wheelchair_start.pose, cam)
         t0 = time.perf_counter()
@@ -45,4 +40,4 @@ def bench_oracle(quick: bool) -> dict:
     all_ms = [v["median_ms"] for v in per_scene.values()]
     return {"quick": bool(quick), "ground_truth_per_scene": per_scene,
             "ground_truth_median_ms": round(statistics.median(all_ms), 2),
-            "observe_per_seat": _ms(observe_s)}
+            "observe_per_seat": ms_summary(observe_s)}

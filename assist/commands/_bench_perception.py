@@ -12,9 +12,13 @@ import statistics
 
 import numpy as np
 
+from common.config import load_stage
+from common.robot import CameraConfig, WheelchairConfig
 from perception import synthetic
 from perception.config import load_perception_config
 from perception.pipeline import perceive
+from perception.types import CameraIntrinsics
+from sim.scene import load_scene
 
 _TARGET_MS = 33.0
 
@@ -30,11 +34,7 @@ def _synthetic_frame():
 
 def _sim_frame():
     try:
-        from common.config import load_stage
-        from common.robot import CameraConfig, WheelchairConfig
-        from sim.scene import load_scene
-        from sim.world import World
-        from perception.types import CameraIntrinsics
+        from sim.world import World  # the simulator (pybullet) is optional: without it, the synthetic frame only
     except ImportError:
         return None
     scene = load_scene("table_4_chairs")

@@ -17,14 +17,17 @@ import time
 
 import numpy as np
 
+from assist.evaluation.exact_map import scene_grid
 from common.config import from_dict, load_stage
 from common.geometry import Pose2D
 from common.robot import WheelchairConfig
 from planning.config import load_planner_config
 from planning.errors import PlanningError
 from planning.planner import plan_docking
-from planning.timing import _limits, _solve
+from planning.timing import _limits, _solve, time_path
 from planning.validity import StateValidity
+from sim.oracle import ground_truth
+from sim.scene import Scene
 
 _ROOM = [{"id": "south", "x0_m": -3.4, "y0_m": -3.5, "x1_m": 3.4, "y1_m": -3.5},
          {"id": "north", "x0_m": -3.4, "y0_m": 2.5, "x1_m": 3.4, "y1_m": 2.5},
@@ -106,9 +109,6 @@ def _ruckig_us(plans, cfg) -> float:
 
 
 def _run(cfg, chair, n_per_scene: int, seed: int, with_detail: bool):
-    from assist.evaluation.exact_map import scene_grid
-    from sim.oracle import ground_truth
-    from sim.scene import Scene
     rng = np.random.default_rng(seed)
     out, plans = {}, []
     all_typ, all_any = [], []
@@ -164,7 +164,6 @@ def bench_planning(quick: bool) -> dict:
            "typical": _stats(typ), "anywhere": _stats(anyw), "scenes": scenes,
            "ruckig_us_per_piece": _ruckig_us(plans, cfg)}
     t = time.perf_counter()
-    from planning.timing import time_path
     for p in plans[:20]:
         time_path(p.path, cfg.timing)
     doc["time_path_ms"] = round((time.perf_counter() - t) / max(1, min(20, len(plans))) * 1e3, 3)

@@ -5,11 +5,11 @@ Called by the bench command (this module registers no subcommand of its own).
 
 from __future__ import annotations
 
-import statistics
 import time
 
 import numpy as np
 
+from assist.commands._timing import ms_summary
 from common.config import from_dict
 from sim.scene import SCENES_DIR, Scene, load_scene
 from sim.world import World
@@ -35,12 +35,6 @@ def _scene() -> Scene:
     return from_dict(Scene, _FALLBACK)
 
 
-def _summary(samples_s: list[float]) -> dict:
-    ms = [1e3 * s for s in samples_s]
-    return {"median_ms": round(statistics.median(ms), 2), "min_ms": round(min(ms), 2), "max_ms": round(max(ms), 2),
-            "n": len(ms)}
-
-
 def bench_sim(quick: bool) -> dict:
     """Median wall-clock times of the simulator's hot paths on a shipped-looking scene.
 
@@ -54,7 +48,7 @@ def bench_sim(quick: bool) -> dict:
         t0 = time.perf_counter()
         World(scene).close()
         builds.append(time.perf_counter() - t0)
-    out: dict = {"scene": scene.name, "quick": bool(quick), "world_build": _summary(builds), "render_cloud": {}}
+    out: dict = {"scene": scene.name, "quick": bool(quick), "world_build": ms_summary(builds), "render_cloud": {}}
     rng = np.random.default_rng(0)
     with World(scene) as w:
         w.step(24)
@@ -66,7 +60,7 @@ def bench_sim(quick: bool) -> dict:
                 cloud = w.render(rng, width_px=W, height_px=H).world_points()
                 times.append(time.perf_counter() - t0)
                 points = len(cloud)
-            out["render_cloud"][f"{W}x{H}"] = {**_summary(times), "points": points}
+            out["render_cloud"][f"{W}x{H}"] = {**ms_summary(times), "points": points}
         w.drive(0.4, 0.3)
         t0 = time.perf_counter()
         w.step(steps)

@@ -8,6 +8,7 @@ live here, not in timed tests that would flake on a noisy machine.
 from __future__ import annotations
 
 import importlib
+import os
 import pkgutil
 import platform
 import resource
@@ -15,7 +16,7 @@ import sys
 import time
 
 import assist.commands
-from assist.cli import emit_json
+from assist.outputs import emit_json
 from common.errors import InputError
 
 
@@ -55,7 +56,7 @@ def run(args) -> int:
     if unknown:
         raise InputError(f"unknown bench stage {unknown[0]!r}; choose from: {', '.join(stages)}")
     doc = {"machine": {"python": platform.python_version(), "processor": platform.processor() or platform.machine(),
-                       "cpus": __import__("os").cpu_count()}, "stages": {}}
+                       "cpus": os.cpu_count()}, "stages": {}}
     for s in chosen:
         t0 = time.perf_counter()
         print(f"[bench] {s} ...", file=sys.stderr, flush=True)

@@ -8,10 +8,10 @@ and DIR/demo.gif (the animation). Exit status 0 when the chair docked without to
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
-from assist.commands.episode import check_seed, run_one, summary_lines, write_pictures
-from common.errors import InputError
+from assist.experiments._args import seed_arg
+from assist.commands._episode import run_one, summary_lines, write_pictures
+from assist.outputs import output_folder
 
 DEMO_SCENE = "table_4_chairs"
 DEMO_VIEW = "0"
@@ -21,25 +21,13 @@ def register(sub):
     p = sub.add_parser("demo", help="the docking demo: perceive a table, dock under it, draw and animate the episode",
                        description=" ".join(__doc__.split()).removeprefix("`dockassist demo`: "))
     p.add_argument("--out", default="out", metavar="DIR", help="folder for demo.png and demo.gif (default ./out)")
-    p.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the sensor noise and of perception (default 0)")
+    p.add_argument("--seed", type=seed_arg(), default=0, metavar="N",
+                   help="seed of the sensor noise and of perception (default 0)")
     p.set_defaults(func=run)
 
 
-def _out_dir(path: str) -> Path:
-    from assist.outputs import output_folder
-    out = output_folder(path)
-    probe = out / ".dockassist-write-test"
-    try:
-        probe.write_bytes(b"")
-        probe.unlink()
-    except OSError as e:
-        raise InputError(f"--out {out}: cannot write there ({e.strerror or e}); give another folder with --out") from None
-    return out
-
-
 def run(args) -> int:
-    check_seed(args.seed)
-    out = _out_dir(args.out)  # before the episode: a bad folder fails in a second, not after it
+    out = output_folder(args.out)  # before the episode: a bad folder fails in a second, not after it
     print(f"dockassist demo: docking at a table ({DEMO_SCENE}, viewpoint {DEMO_VIEW}, seed {args.seed}); "
           "progress follows", file=sys.stderr, flush=True)
     result, scene, truth, stack, where, perception = run_one(DEMO_SCENE, DEMO_VIEW, args.seed, None, None, quiet=False)

@@ -8,31 +8,21 @@ command line are in degrees.
 
 from __future__ import annotations
 
-import math
 import sys
 import time
 
-from assist.cli import emit_json
+from assist.experiments._args import pose, pose_arg, seat_index
 from assist.evaluation.exact_map import scene_grid
+from assist.outputs import emit_json
 from common.config import load_stage
 from common.errors import InputError
-from common.geometry import Pose2D
 from common.robot import WheelchairConfig
-from planning.config import PlannerConfig, load_planner_config
+from planning.config import load_planner_config
+from planning.draw import draw_plan
 from planning.planner import plan_docking
 from planning.reeds_shepp import ompl_modules
 from planning.validity import StateValidity
-
-
-def parse_pose(text: str, what: str) -> Pose2D:
-    parts = text.split(",")
-    try:
-        x, y, yaw = (float(v) for v in parts)
-    except ValueError:
-        raise InputError(f"{what} {text!r}: expected x,y,yaw (metres, metres, degrees), e.g. 1.2,-0.5,90") from None
-    if not all(math.isfinite(v) for v in (x, y, yaw)):
-        raise InputError(f"{what} {text!r}: values must be finite numbers")
-    return Pose2D(x, y, math.radians(yaw))
+from sim.scene import load_scene
 
 
 def register(sub):
@@ -41,7 +31,8 @@ def register(sub):
     p.add_argument("--scene", required=True, metavar="NAME|PATH", help="a shipped scene name or a scene YAML file")
     p.add_argument("--to", required=True, metavar="INDEX|x,y,yaw",
                    help="a ground-truth seat index (0, 1, ...) or a dock pose x,y,yaw (m, m, degrees)")
-    p.add_argument("--from", dest="start", metavar="x,y,yaw", help="start pose (m, m, degrees); default: the scene's wheelchair_start")
+    p.add_argument("--from", dest="start", type=pose_arg("--from"), metavar="x,y,yaw",
+                   help="start pose (m, m, degrees); default: the scene's wheelchair_start")
     p.add_argument("--view", metavar="V", help="start at the scene's viewpoint V instead")
     p.add_argument("--config", metavar="FILE", help="planner config (default: config/planner.yaml)")
     p.add_argument("--json", action="store_true", help="print the plan's summary as one JSON document")
@@ -51,29 +42,22 @@ def register(sub):
 
 def _goal(scene, to: str, chair: WheelchairConfig):
     if to.strip().lstrip("-").isdigit():
-        from sim.oracle import ground_truth
-        seats = ground_truth(scene, chair).seats
-        k = int(to)
-        if not 0 <= k < len(seats):
-            raise InputError(f"--to {to}: the scene {scene.name!r} has {len(seats)} seats (indices 0..{len(seats) - 1}); "
-                             f"`dockassist scene {scene.name} --json` lists them")
-        s = seats[k]
+        from sim.oracle import ground_truth  # pybullet (a banner, and a slower --help) only when a seat is asked for
+        s = seat_index(to, ground_truth(scene, chair), scene.name)
         return s.dock, s.staging, s.id
-    dock = parse_pose(to, "--to")
+    dock = pose(to, "--to")
     return dock, dock.advanced(-chair.staging_distance_m), None
 
 
 def run(args) -> int:
-    from sim.scene import load_scene
-    if args.start and args.view:
+    if args.start is not None and args.view:
         raise InputError("give either --from or --view, not both")
     t0 = time.perf_counter()
     scene = load_scene(args.scene)
     chair = load_stage(WheelchairConfig, "wheelchair")
     cfg = load_planner_config(args.config)
     dock, staging, seat_id = _goal(scene, args.to, chair)
-    start = (parse_pose(args.start, "--from") if args.start else
-             scene.viewpoint(args.view).pose if args.view else scene.wheelchair_start.pose)
+    start = args.start if args.start is not None else scene.start_pose(args.view or None)
     ompl_modules(cfg.search.seed)        # import OMPL and seed it here, so the plan's times are its own
     t1 = time.perf_counter()
     grid = scene_grid(scene, cfg, (start, staging, dock))
@@ -88,7 +72,6 @@ def run(args) -> int:
     doc["map"] = {"bounds": [round(v, 3) for v in grid.bounds], "resolution_m": grid.resolution_m,
                   "cells": [grid.rows, grid.cols], "checks": validity.checks}
     if args.png:
-        from planning.draw import draw_plan
         where = f"seat {seat_id}" if seat_id else "dock " + ", ".join(f"{v:.2f}" for v in dock.as_tuple()[:2])
         draw_plan(plan, grid, chair, args.png, cfg.timing,
                   title=f"{scene.name}: {where} — {plan.planner}, {plan.path.length_m:.2f} m "

@@ -10,16 +10,16 @@ each seat's box the noise-free camera saw.
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
 import numpy as np
 
-from assist.cli import emit_json
+from assist.experiments._args import seed_arg
+from assist.evaluation.views import view_pose
+from assist.outputs import emit_json, output_file, save_figure
 from common.config import load_stage
 from common.errors import InputError
-from common.geometry import Pose2D
 from common.robot import CameraConfig, WheelchairConfig
-from sim.scene import Scene, load_scene, shipped_scenes
+from sim.scene import load_scene, shipped_scenes
 
 
 def register(sub):
@@ -31,18 +31,10 @@ def register(sub):
                    "the wheelchair start when the scene has none)")
     p.add_argument("--png", metavar="FILE", help="write the figure here (PNG)")
     p.add_argument("--json", action="store_true", help="print the ground truth as one JSON document")
-    p.add_argument("--seed", type=int, default=0, help="seed of the depth noise in the picture (default 0)")
+    p.add_argument("--seed", type=seed_arg(), default=0, help="seed of the depth noise in the picture (default 0)")
     p.add_argument("--no-noise", action="store_true", help="draw the noise-free depth image")
     p.add_argument("--list", action="store_true", help="list the shipped scenes with their descriptions")
     p.set_defaults(func=run)
-
-
-def _viewpoint(scene: Scene, name: str | None) -> tuple[str, Pose2D]:
-    if name is not None:
-        return str(name), scene.viewpoint(name).pose  # ConfigError naming the file and `viewpoints`
-    if scene.viewpoints:
-        return scene.viewpoints[0].name, scene.viewpoints[0].pose
-    return "wheelchair_start", scene.wheelchair_start.pose
 
 
 def _list() -> int:
@@ -60,16 +52,15 @@ def run(args) -> int:
         raise InputError("give a scene name or path (dockassist scene --list shows the shipped ones)")
     if not args.png and not args.json:
         raise InputError("nothing to do: give --png FILE for the figure and/or --json for the ground truth")
-    if args.png and Path(args.png).suffix.lower() != ".png":
-        raise InputError(f"--png {args.png}: the figure is written as PNG; name the file *.png")
+    out = None if not args.png else output_file(args.png, ".png", "--png")
     scene = load_scene(args.scene)
-    view_name, pose = _viewpoint(scene, args.view)
+    view_name, pose = view_pose(scene, args.view)
     chair = load_stage(WheelchairConfig, "wheelchair")
     camera = load_stage(CameraConfig, "camera")
 
-    # Imported here so that `dockassist --help` stays quick.
+    # The simulator is imported when a scene is rendered: pybullet prints a banner and would slow --help.
     from sim.oracle import ground_truth, observe, wheelchair_blockers
-    from sim.world import World
+    from sim.world import World  # pybullet, as above
 
     hits = wheelchair_blockers(scene.solids(), chair, pose)
     if hits:
@@ -81,18 +72,13 @@ def run(args) -> int:
         shown = ideal if args.no_noise or not camera.noise else world.render(np.random.default_rng(args.seed), noise=True)
     truth = observe(truth, ideal.depth_m, ideal.T_world_camera, ideal.intrinsics, camera)
 
-    if args.png:
+    if out is not None:
+        # matplotlib is imported only when a picture is asked for.
         from sim.camera import TINY_PIXEL_OFFSET_U, TINY_PIXEL_OFFSET_V
-        from sim.draw_scene import scene_figure
-        out = Path(args.png)
-        try:
-            out.parent.mkdir(parents=True, exist_ok=True)
-            fig = scene_figure(scene, truth, chair, camera, pose, view_name, shown,
-                               noisy=shown is not ideal, seed=args.seed,
-                               pixel_offset=(TINY_PIXEL_OFFSET_U, TINY_PIXEL_OFFSET_V))
-            fig.savefig(out, dpi=160)
-        except OSError as e:
-            raise InputError(f"--png {out}: cannot write the figure ({e.strerror or e})") from None
+        from sim.draw_scene import scene_figure  # matplotlib, as above
+        fig = scene_figure(scene, truth, chair, camera, pose, view_name, shown, noisy=shown is not ideal, seed=args.seed,
+                           pixel_offset=(TINY_PIXEL_OFFSET_U, TINY_PIXEL_OFFSET_V))
+        save_figure(fig, out, "--png", 160)
         print(f"dockassist scene: wrote {out}", file=sys.stderr)
     if args.json:
         emit_json(_summary(scene, view_name, pose, ideal, truth, args.png))

@@ -12,7 +12,6 @@ from common.config import FieldProblem, param
 @dataclass(frozen=True)
 class EpisodeConfig:
     perception: Literal["perceived", "oracle"] = "perceived"
-    choose: Literal["nearest", "intent"] = "nearest"
     allow_unobserved: bool = False
     retries: int = param(2, ge=0, le=10, doc="further tries through the staging pose after a failed approach")
     timeout_s: float = param(120.0, gt=0.0, doc="simulated seconds for the whole episode")

@@ -3,34 +3,12 @@ odometry, watch for new obstacles, record the track and every contact."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Callable
 
 from assist.docking.controller import ControllerConfig, Reference, kanayama, settle, tracking_errors
+from assist.docking.record import Track
 from common.geometry import Pose2D
-
-
-@dataclass
-class Track:
-    """What happened, sampled at the record rate: true and estimated poses, commands, phases."""
-
-    t_s: list = field(default_factory=list)
-    true: list = field(default_factory=list)      # (x, y, yaw)
-    odom: list = field(default_factory=list)
-    cmd: list = field(default_factory=list)       # (v, omega)
-    phase: list = field(default_factory=list)
-    contacts: list = field(default_factory=list)  # sim Contact, first time per (chair part, other)
-    _seen_pairs: set = field(default_factory=set)
-    planned: list = field(default_factory=list)   # (phase, poses (N,3) in the odometry frame)
-    # One per `planned`: (sim time, odometry-to-world transform) when the plan was made, to draw it in the world.
-    planned_at: list = field(default_factory=list)
-
-    def add_contacts(self, contacts) -> None:
-        for c in contacts:
-            key = (c.chair_part, c.other_owner, c.other_part)
-            if key not in self._seen_pairs:
-                self._seen_pairs.add(key)
-                self.contacts.append(c)
 
 
 @dataclass(frozen=True)
@@ -45,8 +23,11 @@ class Driver:
     """Binds a World, the controller config and a Track; `follow()` runs one trajectory."""
 
     def __init__(self, world, ctrl: ControllerConfig, track: Track, record_hz: float, deadline_s: float,
-                 stop_at_s: float | None = None):
+                 stop_at_s: float | None = None, truth_pose: Callable[[], Pose2D] | None = None):
+        """`truth_pose`: the ground-truth channel (the simulator's true pose), recorded in the track
+        beside the odometry and never used to drive; None on a chair that has no such thing."""
         self.world, self.ctrl, self.track = world, ctrl, track
+        self.truth_pose = truth_pose
         self.steps = max(1, round(1.0 / (ctrl.rate_hz * world.time_step_s)))
         self.dt = self.steps * world.time_step_s
         self.record_every = max(1, round(1.0 / (record_hz * self.dt)))
@@ -71,7 +52,8 @@ class Driver:
     def stop_requested(self) -> bool:
         return self.stop_at_s is not None and self.world.sim_time_s >= self.stop_at_s
 
-    def _apply(self, v: float, w: float, phase: str) -> None:
+    def apply(self, v: float, w: float, phase: str) -> None:
+        """One control tick: run what is due, command (v, w), step the world, record."""
         self._run_due()
         self.world.drive(v, w)
         self.world.step(self.steps)
@@ -83,7 +65,8 @@ class Driver:
 
     def record(self, phase: str) -> None:
         self.track.t_s.append(self.world.sim_time_s)
-        self.track.true.append(self.world.true_pose().as_tuple())
+        if self.truth_pose is not None:
+            self.track.true.append(self.truth_pose().as_tuple())
         self.track.odom.append(self.world.odometry().as_tuple())
         self.track.cmd.append(self.last_cmd)
         self.track.phase.append(phase)
@@ -94,13 +77,13 @@ class Driver:
         while abs(v) > 1e-3 and self.world.sim_time_s < self.deadline_s:
             k = max(0.0, abs(v) - decel_mps2 * self.dt) / abs(v)
             v, w = v * k, w * k
-            self._apply(v, w, phase)
+            self.apply(v, w, phase)
         for _ in range(max(1, round(0.3 / self.dt))):  # let the chair come to rest
-            self._apply(0.0, 0.0, phase)
+            self.apply(0.0, 0.0, phase)
 
     def hold(self, seconds: float, phase: str) -> None:
         for _ in range(max(1, round(seconds / self.dt))):
-            self._apply(0.0, 0.0, phase)
+            self.apply(0.0, 0.0, phase)
 
     def follow(self, traj, phase: str, monitor: Callable[[Pose2D, float], object] | None = None,
                monitor_every_s: float = 0.5, settle_on_end: bool = True) -> FollowResult:
@@ -127,7 +110,7 @@ class Driver:
                     return FollowResult("switch", self.world.sim_time_s, tracking_errors(pose, _ref(goal)), verdict)
             s = traj.at_time(t)
             v, w = kanayama(pose, Reference(s.x_m, s.y_m, s.yaw_rad, s.v_mps, s.omega_radps), ctrl)
-            self._apply(v, w, phase)
+            self.apply(v, w, phase)
             t += self.dt
         if settle_on_end:
             # Straight creep onto the goal's along-track position (controller.settle): it never steers,
@@ -139,7 +122,7 @@ class Driver:
                     return self._cancelled(pose, goal)
                 if abs(tracking_errors(pose, _ref(goal))[0]) <= ctrl.settle_position_m:
                     break
-                self._apply(*settle(pose, goal, ctrl), phase)
+                self.apply(*settle(pose, goal, ctrl), phase)
         self.hold(0.2, phase)
         return FollowResult("done", self.world.sim_time_s, tracking_errors(self.world.odometry(), _ref(goal)))
 

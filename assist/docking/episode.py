@@ -15,27 +15,16 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from enum import Enum
 
-import numpy as np
-
-from assist.docking.controller import Reference, tracking_errors
-from assist.docking.driver import Driver, FollowResult, Track
+from assist.docking.candidate import Candidate, nearest
 from assist.docking.config import EpisodeConfig
-from assist.evaluation.episode_metrics import EpisodeResult, SeenLocation, episode_metrics
-from assist.docking.sensing import (Candidate, map_points, nearest, observed_segments, oracle_candidates, perceive_in_odometry,
-                            odom_to_world)
-from assist.docking.perturb import perturb_candidates
-from assist.stack import Stack
+from assist.docking.record import EpisodeRecord
+from assist.docking.stages import DockingStages
 from common.geometry import Pose2D
 from planning.errors import NoPathFound, PlanningError
-from planning.occupancy import OccupancyGrid, ObstaclePolygon
-from planning.planner import plan_docking
 from planning.straight import plan_straight
-from planning.validity import StateValidity
-from sim.camera import camera_pose_world
-from sim.world import World
 
 
 class Outcome(str, Enum):
@@ -56,100 +45,29 @@ class _End(Exception):
 
 @dataclass
 class _State:
-    grid: OccupancyGrid
-    validity: StateValidity
-    candidates: tuple = ()
-    candidates_world: tuple = ()                  # SeenLocation of the first perception
+    candidates: tuple = ()                        # the first perception's locations
+    candidates_o2w: Pose2D | None = None
     chosen: Candidate | None = None
-    chosen_world: Pose2D | None = None
+    chosen_o2w: Pose2D | None = None              # ground-truth channel, when chosen or refined
     refined: bool = False
     replans: int = 0
     tries: int = 0
-    log: list = field(default_factory=list)       # (sim time, state, note)
-    perception_ms: list = field(default_factory=list)
-    # The table edges the last frame confirmed (sensing.observed_segments); None with perfect perception.
-    observed_edges: tuple | None = None
-    planning_ms: list = field(default_factory=list)
-    plans: list = field(default_factory=list)     # DockingPlan summaries
 
 
 class Episode:
-    """Runs one episode in `world`; `run()` returns an EpisodeResult."""
+    """Runs one episode through its stages; `run()` returns an EpisodeRecord (what happened; the
+    evaluation scores it against the ground truth, assist/evaluation/episode_metrics.py)."""
 
-    def __init__(self, world: World, stack: Stack, truth, rng: np.random.Generator, *, target=None,
-                 progress=None, cancel_at_s: float | None = None, events=()):
-        """`events`: (sim time, fn(world)) pairs run at the first control tick at or after their time,
-        e.g. an obstacle put in the way (World.add_solid) while the chair drives."""
-        self.w, self.k, self.truth, self.rng = world, stack, truth, rng
-        self.cfg: EpisodeConfig = stack.episode
+    def __init__(self, stages: DockingStages, *, target: Pose2D | None = None, cancel_at_s: float | None = None):
+        """`target`: a docking location (odometry frame) to go to instead of the nearest free one.
+        `cancel_at_s`: the user's stop request (sim time), checked at every control tick."""
+        self.stages = stages
+        self.cfg: EpisodeConfig = stages.cfg
+        self.chair = stages.stack.chair
         self.target = target
-        self.progress = progress
         self.cancel_at_s = cancel_at_s
-        self.track = Track()
-        self.driver = Driver(world, stack.controller, self.track, self.cfg.record_hz, self.cfg.timeout_s,
-                             stop_at_s=cancel_at_s)
-        for t_s, fn in events:
-            self.driver.schedule(t_s, fn)
-        self._merged_solids: set = set()   # oracle perception: bodies added while running, already in the map
-        odom = world.odometry()
-        half = self.cfg.map_half_size_m
-        bounds = (odom.x_m - half, odom.y_m - half, odom.x_m + half, odom.y_m + half)
-        grid = OccupancyGrid.empty(bounds, stack.planner.grid)
-        self.s = _State(grid, StateValidity(grid, stack.chair))
-
-    # ------------------------------------------------------------------ helpers
-    def _enter(self, state: str, note: str = "") -> None:
-        self.s.log.append((round(self.w.sim_time_s, 3), state, note))
-        if self.progress:
-            self.progress(f"[episode] t={self.w.sim_time_s:6.2f}s  {state}{'  ' + note if note else ''}")
-
-    def _perceive(self, full: bool = True) -> tuple:
-        """Perceive a frame, merge its obstacles into the map; returns the candidates (odometry frame)."""
-        cfg, w = self.cfg, self.w
-        odom, true = w.odometry(), w.true_pose()
-        if self.k.episode.perception == "oracle":
-            # Perfect perception: the scene's exact solids at the first call, and every solid added to the
-            # world since (World.add_solid) as soon as it is there.
-            solids = [] if self.s.candidates else list(w.scene.solids())
-            added = getattr(w, "added_solids", {})
-            solids += [sd for b, sd in added.items() if b not in self._merged_solids]
-            self._merged_solids |= set(added)
-            if solids:
-                w2o = odom_to_world(odom, true).inverse()
-                obst = [ObstaclePolygon(np.array([w2o.compose(Pose2D(x, y, 0)).as_tuple()[:2] for x, y in sd.footprint()]),
-                                        sd.z_min, sd.z_max, f"{sd.owner} {sd.part}") for sd in solids]
-                self._set_grid(self.s.grid.with_polygons(obst))
-            self.s.observed_edges = None
-            return self._with_error(oracle_candidates(self.truth, odom, true))
-        t0 = time.perf_counter()
-        frame = w.render(self.rng) if full else w.render(self.rng, width_px=cfg.monitor_width_px,
-                                                         height_px=cfg.monitor_height_px)
-        result, cands, pts = perceive_in_odometry(frame, odom, w.camera_config, self.k.perception, self.k.chair, self.rng)
-        self.s.perception_ms.append((time.perf_counter() - t0) * 1e3)
-        self.s.observed_edges = observed_segments(result)
-        self._set_grid(self.s.grid.with_points(map_points(pts, camera_pose_world(odom, w.camera_config),
-                                                          w.camera_config, cfg)))
-        return self._with_error(cands)
-
-    def _with_error(self, cands) -> tuple:
-        """Injected perception error (config `location_error`), for studies of its effect; none by default."""
-        return perturb_candidates(cands, self.cfg.location_error, self.k.chair, self.rng)
-
-    def _set_grid(self, grid: OccupancyGrid) -> None:
-        self.s.grid = grid
-        self.s.validity = StateValidity(grid, self.k.chair)
-
-    def _plan(self, c: Candidate, v0: float = 0.0, start: Pose2D | None = None):
-        t0 = time.perf_counter()
-        start = start if start is not None else self.w.odometry()
-        try:
-            plan = plan_docking(self.s.validity, start, c.dock_pose, c.staging_pose, self.k.planner, v0_mps=v0)
-        finally:
-            self.s.planning_ms.append((time.perf_counter() - t0) * 1e3)
-        self.s.plans.append(plan.summary())
-        self.track.planned.append(("plan", plan.trajectory.poses.copy()))
-        self.track.planned_at.append((self.w.sim_time_s, odom_to_world(self.w.odometry(), self.w.true_pose())))
-        return plan
+        self.driver = stages.driver
+        self.state = _State()
 
     def _check_cancel(self):
         if self.driver.stop_requested():
@@ -175,20 +93,18 @@ class Episode:
         if not usable:
             why = "no free docking location perceived" + (f" ({len(cands)} unobserved)" if cands else "")
             raise _End(Outcome.NO_LOCATION, why)
-        here = self.w.odometry()
+        here = self.stages.odometry()
         return sorted(usable, key=lambda c: math.hypot(c.staging_pose.x_m - here.x_m, c.staging_pose.y_m - here.y_m))
 
     def _plan_first(self, ranked: list[Candidate]):
         errors = []
         for c in ranked:
             try:
-                plan = self._plan(c)
+                plan = self.stages.plan(c)
             except PlanningError as e:
                 errors.append(f"{c.key}: {e}")
                 continue
-            self.s.chosen = c
-            o2w = odom_to_world(self.w.odometry(), self.w.true_pose())
-            self.s.chosen_world = o2w.compose(c.location)
+            self.state.chosen, self.state.chosen_o2w = c, self.stages.o2w()
             return plan
         raise _End(Outcome.PLANNING_FAILED, "; ".join(errors[:3]))
 
@@ -197,9 +113,9 @@ class Episode:
         most accurate there (measured over the shipped scenes: the dock pose's error across the edge
         falls from 1.5-3 cm and up to 2-5 deg at 1-1.5 m before the staging pose to 0.3-0.5 cm and
         under 0.7 deg at it), and the straight final approach is still ahead to absorb a correction."""
-        if not self.cfg.refine or self.s.refined:
+        if not self.cfg.refine or self.state.refined:
             return False
-        c = self.s.chosen
+        c = self.state.chosen
         t_approach = next((p.t0_s for p in traj.pieces if p.kind == "approach"), 0.0)
         if t < t_approach:
             return False
@@ -215,28 +131,27 @@ class Episode:
         that line after the last curve (a few cm behind it), and a plan from the measured pose would
         count that transient as being off the line and back up to a new staging pose. From the
         reference, a refinement within the planner's on-approach tolerance is a straight line on."""
-        s, c = self.s, self.s.chosen
-        s.refined = True
-        fresh = self._perceive(full=True)
+        state, c = self.state, self.state.chosen
+        state.refined = True
+        fresh = self.stages.perceive(full=True)
         hit = nearest(fresh, c.location, self.cfg.match_distance_m, math.radians(self.cfg.match_heading_deg))
         if hit is None or hit.status != "free":
-            self._enter("refine_skipped", "the chosen location was not seen again")
+            self.stages.note("refine_skipped", "the chosen location was not seen again")
             return None
         shift = math.hypot(hit.location.x_m - c.location.x_m, hit.location.y_m - c.location.y_m)
         if shift > self.cfg.refine_max_shift_m:
-            self._enter("refine_skipped", f"the fresh detection lies {shift * 100:.1f} cm away: another location")
+            self.stages.note("refine_skipped", f"the fresh detection lies {shift * 100:.1f} cm away: another location")
             return None
         try:
             ref = traj.at_time(t)
-            plan = self._plan(hit, v0=ref.v_mps, start=ref.pose)
+            plan = self.stages.plan(hit, v0_mps=ref.v_mps, start=ref.pose)
         except PlanningError as e:
-            self._enter("refine_skipped", f"no plan to the refined pose: {e}")
+            self.stages.note("refine_skipped", f"no plan to the refined pose: {e}")
             return None
-        self._enter("refine", f"dock pose moved {shift * 100:.1f} cm; {plan.path.length_m:.2f} m via {plan.planner}, "
+        self.stages.note("refine", f"dock pose moved {shift * 100:.1f} cm; {plan.path.length_m:.2f} m via {plan.planner}, "
                     f"{plan.path.cusps} cusp(s)")
-        s.chosen = hit
-        s.chosen_world = odom_to_world(self.w.odometry(), self.w.true_pose()).compose(hit.location)
-        s.replans += 1
+        state.chosen, state.chosen_o2w = hit, self.stages.o2w()
+        state.replans += 1
         return plan
 
     def _monitor(self, plan_box: list):
@@ -249,9 +164,9 @@ class Episode:
                 if plan is not None:
                     return plan
             else:
-                self._perceive(full=False)
+                self.stages.perceive(full=False)
             k = traj.index_at(t)
-            if self.s.validity.first_invalid(traj.poses[k:]) >= 0:
+            if self.stages.validity.first_invalid(traj.poses[k:]) >= 0:
                 return "blocked"
             return None
         return check
@@ -259,8 +174,8 @@ class Episode:
     def _approach(self):
         """Plan from here and drive to the dock, re-perceiving on the way. An obstacle on the path
         stops the chair and triggers a replan; returns the last follow result."""
-        box = [self._plan(self.s.chosen)]
-        self._enter("drive", f"{box[0].path.length_m:.2f} m via {box[0].planner}, {box[0].path.cusps} cusp(s)")
+        box = [self.stages.plan(self.state.chosen)]
+        self.stages.note("drive", f"{box[0].path.length_m:.2f} m via {box[0].planner}, {box[0].path.cusps} cusp(s)")
         stops = 0
         while True:
             res = self._follow(box[0].trajectory, "drive", monitor=self._monitor(box),
@@ -270,42 +185,42 @@ class Episode:
                 continue
             if res.status != "blocked":
                 return res
-            self._enter("blocked", "obstacle on the path: braking, then replanning")
+            self.stages.note("blocked", "obstacle on the path: braking, then replanning")
             self.driver.brake(self.cfg.brake_decel_mps2, "brake")
             self._check_cancel()
-            at_dock = self._result_here()
-            if self._docked(at_dock):
+            at_dock = self.stages.result_here(self.state.chosen)
+            if self.stages.is_docked(at_dock):
                 # Stopped for something met in the last centimetres, already within the docking tolerance.
-                self._enter("stopped_docked", "stopped within the docking tolerance of the dock pose")
+                self.stages.note("stopped_docked", "stopped within the docking tolerance of the dock pose")
                 return at_dock
             stops += 1
-            self._perceive(full=True)
+            self.stages.perceive(full=True)
             if stops > self.cfg.retries:
                 return res
             try:
-                box[0] = self._plan(self.s.chosen)
-                self.s.replans += 1
+                box[0] = self.stages.plan(self.state.chosen)
+                self.state.replans += 1
             except PlanningError as e:
-                self._enter("replan_failed", str(e))
+                self.stages.note("replan_failed", str(e))
                 return res
 
     def _on_approach_line(self) -> bool:
         """True when the chair stands between the staging pose and the dock (partly under the table)."""
-        c, here = self.s.chosen, self.w.odometry()
+        c, here = self.state.chosen, self.stages.odometry()
         rel = here.relative_to(c.staging_pose)
         return rel.x_m > 0.05 and abs(rel.y_m) < 0.3
 
     def _retreat(self) -> None:
-        if self.s.chosen is None or not self._on_approach_line():
+        if self.state.chosen is None or not self._on_approach_line():
             return
-        self._enter("retreat", "back to the staging pose")
-        v, here = self.s.validity, self.w.odometry()
+        self.stages.note("retreat", "back to the staging pose")
+        v, here = self.stages.validity, self.stages.odometry()
         try:
             if not v.is_valid_pose(here):
                 here = self._back_out(here)
-            traj = plan_straight(v, here, self.s.chosen.staging_pose, self.k.planner)
+            traj = plan_straight(v, here, self.state.chosen.staging_pose, self.stages.stack.planner)
         except PlanningError as e:
-            self._enter("retreat_failed", str(e))
+            self.stages.note("retreat_failed", str(e))
             return
         self._follow_past_deadline(traj, "retreat")
 
@@ -314,66 +229,61 @@ class Episode:
         under the table, seen from close by): reverse straight along its own heading, ignoring only the
         cells it stands on, to the first pose the map calls free. Straight back keeps the sides where
         they are and only pulls the front away. Returns the pose reached."""
-        v = self.s.validity
+        v = self.stages.validity
         step = v.resolution_m
-        back = next((k * step for k in range(1, int(self.k.chair.staging_distance_m / step) + 1)
+        back = next((k * step for k in range(1, int(self.chair.staging_distance_m / step) + 1)
                      if v.is_valid_pose(here.advanced(-k * step))), None)
         if back is None:
-            raise NoPathFound(here, self.s.chosen.staging_pose, "no free pose straight behind the chair")
-        traj = plan_straight(v.without_footprint_at(here), here, here.advanced(-back), self.k.planner)
-        self._enter("back_out", f"{back * 100:.0f} cm straight back, off map cells under the chair")
+            raise NoPathFound(here, self.state.chosen.staging_pose, "no free pose straight behind the chair")
+        traj = plan_straight(v.without_footprint_at(here), here, here.advanced(-back), self.stages.stack.planner)
+        self.stages.note("back_out", f"{back * 100:.0f} cm straight back, off map cells under the chair")
         self._follow_past_deadline(traj, "retreat")
-        return self.w.odometry()
+        return self.stages.odometry()
 
     def _follow_past_deadline(self, traj, phase: str) -> None:
         """Backing out is never cut short by the episode's time budget: a timed-out chair must not stay
         half under the table."""
         d = self.driver
         deadline = d.deadline_s
-        d.deadline_s = max(deadline, self.w.sim_time_s + traj.duration_s + self.k.controller.settle_timeout_s + 1.0)
+        d.deadline_s = max(deadline, self.stages.now_s + traj.duration_s + self.stages.stack.controller.settle_timeout_s + 1.0)
         try:
             self._follow(traj, phase)
         finally:
             d.deadline_s = deadline
 
-    def _result_here(self) -> FollowResult:
-        """The chair's pose against the chosen dock pose, as a finished follow would report it."""
-        goal = self.s.chosen.dock_pose
-        return FollowResult("done", self.w.sim_time_s,
-                            tracking_errors(self.w.odometry(), Reference(*goal.as_tuple(), 0.0, 0.0)))
-
-    def _docked(self, res) -> bool:
-        ex, ey, eth = res.final_error
-        return res.status == "done" and math.hypot(ex, ey) <= self.cfg.docked_position_tol_m \
-            and abs(eth) <= math.radians(self.cfg.docked_heading_tol_deg)
-
-    def run(self) -> EpisodeResult:
+    def run(self) -> EpisodeRecord:
         t_wall = time.perf_counter()
         try:
-            self._enter("perceive")
-            cands = self._perceive(full=True)
-            self.s.candidates = cands
-            o2w = odom_to_world(self.w.odometry(), self.w.true_pose())
-            self.s.candidates_world = tuple(SeenLocation(c.key, o2w.compose(c.location), c.status, c.confidence)
-                                            for c in cands)
-            self._enter("choose", f"{len(cands)} location(s) perceived")
+            self.stages.note("perceive")
+            cands = self.stages.perceive(full=True)
+            self.state.candidates, self.state.candidates_o2w = cands, self.stages.o2w()
+            self.stages.note("choose", f"{len(cands)} location(s) perceived")
             ranked = self._choose(cands)
-            self._enter("plan")
+            self.stages.note("plan")
             self._plan_first(ranked)
-            self._enter("chosen", self.s.chosen.key)
+            self.stages.note("chosen", self.state.chosen.key)
             outcome, why = self._tries()
         except _End as e:
             outcome, why = e.outcome, e.why
             if outcome == Outcome.CANCELLED:
                 self.driver.brake(self.cfg.brake_decel_mps2, "brake")
-        self._enter(outcome.value, why)
+        self.stages.note(outcome.value, why)
         self.driver.record("end")
-        return episode_metrics(self, outcome.value, why, time.perf_counter() - t_wall)
+        return self._record(outcome, why, time.perf_counter() - t_wall)
+
+    def _record(self, outcome: Outcome, why: str, wall_s: float) -> EpisodeRecord:
+        st, s = self.stages, self.state
+        return EpisodeRecord(
+            outcome=outcome.value, reason=why, chosen=s.chosen, chosen_o2w=s.chosen_o2w, candidates=s.candidates,
+            candidates_o2w=s.candidates_o2w, replans=s.replans, tries=s.tries, log=tuple(st.log),
+            perception_ms=tuple(st.perception_ms), planning_ms=tuple(st.planning_ms), plans=tuple(st.plans),
+            duration_s=st.now_s, wall_s=wall_s, final_true=st.truth_pose() if st.truth_pose is not None else None,
+            track=st.track)
 
     def _tries(self) -> tuple[Outcome, str]:
         last = None
-        while self.s.tries <= self.cfg.retries:
-            self.s.tries += 1
+        while self.state.tries <= self.cfg.retries:
+            self.state.tries += 1
             try:
                 res = self._approach()
             except PlanningError as e:
@@ -384,13 +294,13 @@ class Episode:
             if res.status == "timeout":
                 self._retreat()
                 return Outcome.TIMEOUT, f"not docked within {self.cfg.timeout_s:g} s"
-            if self._docked(res):
+            if self.stages.is_docked(res):
                 return Outcome.DOCKED, "docked"
             last = res.status
-            self._enter("retry", f"approach ended {res.status}; final error "
+            self.stages.note("retry", f"approach ended {res.status}; final error "
                         f"{100 * math.hypot(*res.final_error[:2]):.1f} cm, {math.degrees(res.final_error[2]):.1f} deg")
             self._retreat()
-            self.s.refined = False
-            self._perceive(full=True)
+            self.state.refined = False
+            self.stages.perceive(full=True)
         return (Outcome.BLOCKED, "the path stayed blocked") if last == "blocked" else \
-            (Outcome.MISALIGNED, f"not within {self.cfg.docked_position_tol_m * 100:g} cm after {self.s.tries} tries")
+            (Outcome.MISALIGNED, f"not within {self.cfg.docked_position_tol_m * 100:g} cm after {self.state.tries} tries")

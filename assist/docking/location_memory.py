@@ -27,7 +27,7 @@ import numpy as np
 from common.assignment import min_cost_matching
 from common.geometry import Pose2D
 from common.robot import CameraConfig
-from sim.camera import camera_pose_world
+from common.camera_mount import camera_pose_world
 
 # A point this close to the border of the image counts as out of view: a location's box spans
 # 0.76 m along its edge, so its edge point can be in the image while the box is cut off.

@@ -2,7 +2,7 @@
 posterior, the seat the user intends and the one the belief commits to, the change-of-mind
 instant), and the summary figure of `dockassist experiment intent`.
 
-The traces come from `assist.shared_control.loop.SharedResult`: `belief_trace` rows
+The traces come from `assist.evaluation.shared_metrics.SharedResult`: `belief_trace` rows
 `(t_s, committed_seat, top_seat, ((seat, posterior), ...))` every 0.1 s and `intended_trace`
 `(t_s, seat)` at each change of the user's target. Locations that lie on no true seat
 ("none@x,y") are drawn summed as one "no true seat" line; several locations on one seat are summed.
@@ -16,8 +16,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from assist.outputs import output_file
-from common.errors import InputError
+from assist.outputs import output_file, save_figure
 
 NO_SEAT = "no true seat"
 NO_SEAT_COLOUR = "#7f7f7f"
@@ -147,16 +146,15 @@ def episode_caption(result) -> str:
             f"effort {result.input_effort:.2f}")
 
 
+_WHAT = "belief figure"
+
+
 def _writable(path) -> Path:
-    return output_file(path, ".png", "belief figure")
+    return output_file(path, ".png", _WHAT)
 
 
 def _save(fig: Figure, out: Path, dpi: int) -> Path:
-    try:
-        fig.savefig(out, dpi=dpi)
-    except OSError as e:
-        raise InputError(f"belief figure {out}: cannot write it ({e.strerror or e})") from None
-    return out
+    return save_figure(fig, out, _WHAT, dpi)
 
 
 def draw_belief(result, path, title: str | None = None, dpi: int = 130) -> Path:

@@ -1,5 +1,5 @@
 """Pictures of one docking episode: a top-down figure with the speed profile and the state
-machine's phases (PNG), and an animated top-down GIF of the chair driving (assist/draw/episode_gif.py).
+machine's phases (PNG); the animated top-down GIF of the chair driving is assist/draw/episode_gif.py.
 
 Everything is drawn in the world frame. Planned paths live in the chair's odometry frame; each is
 moved into the world with the odometry-to-world transform recorded when it was planned
@@ -17,10 +17,10 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import FancyArrow, Patch, Polygon
 
+from assist.draw.axes import topdown_axes
 from assist.draw.episode_track import (footprint_indices, odom_poses, phase_runs, planned_world, signed_speeds,
-                                  split_by_gear, start_pose, true_poses)
-from assist.outputs import output_file
-from common.errors import InputError
+                                       split_by_gear, start_pose, true_poses)
+from assist.outputs import output_file, save_figure
 from common.geometry import Pose2D, oriented_box_corners, transform_points_2d
 from common.robot import WheelchairConfig
 from sim.draw_scene import CHAIR_COLOUR, DOCK_COLOUR, SEAT_COLOUR, draw_furniture, scene_limits, wheelchair_outline
@@ -152,13 +152,7 @@ def draw_topdown(ax, result, scene: Scene, truth, chair: WheelchairConfig, extra
                     color="#555555", zorder=9)
     if tracks:
         draw_tracks(ax, result, chair)
-    x0, x1, y0, y1 = topdown_limits(result, scene, truth, chair, extra_solids)
-    ax.set_xlim(x0, x1)
-    ax.set_ylim(y0, y1)
-    ax.set_aspect("equal")
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    ax.grid(True, lw=0.3, alpha=0.5)
+    topdown_axes(ax, topdown_limits(result, scene, truth, chair, extra_solids))
 
 
 def legend_handles(result, truth, with_tracks: bool = True, added: bool = False) -> list:
@@ -290,24 +284,10 @@ def episode_figure(result, scene: Scene, truth, chair: WheelchairConfig, extra_s
     return fig
 
 
-_writable = output_file
-
-
 def draw_episode(result, scene: Scene, truth, chair: WheelchairConfig, path_png, *, extra_solids=(),
                  subtitle: str | None = None, dpi: int = 150) -> Path:
     """Write the episode figure to `path_png`: top-down view, speed and phases, error to the dock.
     `truth` (sim.oracle.GroundTruth) may be None; `extra_solids`: solids added to the world while it ran."""
-    out = _writable(path_png, ".png", "episode figure")
-    fig = episode_figure(result, scene, truth, chair, tuple(extra_solids), subtitle)
-    try:
-        fig.savefig(out, dpi=dpi)
-    except OSError as e:
-        raise InputError(f"episode figure {out}: cannot write it ({e.strerror or e})") from None
-    return out
-
-
-def write_episode_gif(result, scene: Scene, chair: WheelchairConfig, path_gif, fps: float = 10, max_frames: int = 150,
-                      **kw) -> Path:
-    """The animated top-down GIF of the episode (see assist/draw/episode_gif.py)."""
-    from assist.draw.episode_gif import write_gif
-    return write_gif(result, scene, chair, _writable(path_gif, ".gif", "episode animation"), fps, max_frames, **kw)
+    out = output_file(path_png, ".png", "episode figure")
+    return save_figure(episode_figure(result, scene, truth, chair, tuple(extra_solids), subtitle), out,
+                       "episode figure", dpi)

@@ -20,6 +20,7 @@ from PIL import Image
 
 from assist.draw.episode import CHAIR_COLOUR, PLAN_COLOUR, TRUE_COLOUR, draw_topdown, legend_handles, topdown_limits
 from assist.draw.episode_track import planned_world, start_pose, true_poses
+from assist.outputs import output_file
 from common.errors import InputError
 from common.geometry import Pose2D
 from common.robot import WheelchairConfig
@@ -136,3 +137,9 @@ def write_gif(result, scene: Scene, chair: WheelchairConfig, out: Path, fps: flo
     except OSError as e:
         raise InputError(f"episode animation {out}: cannot write it ({e.strerror or e})") from None
     return out
+
+
+def write_episode_gif(result, scene: Scene, chair: WheelchairConfig, path_gif, fps: float = 10, max_frames: int = 150,
+                      **kw) -> Path:
+    """The animated top-down GIF of the episode, written to `path_gif` (named *.gif; its folder is created)."""
+    return write_gif(result, scene, chair, output_file(path_gif, ".gif", "episode animation"), fps, max_frames, **kw)

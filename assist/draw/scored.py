@@ -11,9 +11,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, Polygon
 
+from assist.draw.axes import topdown_axes
 from assist.evaluation.scene_diagnosis import detection_box
 from common.geometry import oriented_box_corners
 from sim.camera import TINY_PIXEL_OFFSET_U, TINY_PIXEL_OFFSET_V
@@ -91,8 +93,6 @@ def draw_detections(ax, judged, truth) -> None:
 def scored_figure(view, judged, frame, chair, title: str):
     """The two-panel figure for `view` (assist.evaluation.perceive_scene.SceneView), `judged` the scored
     perception of the noisy `frame`."""
-    from matplotlib.figure import Figure
-
     scene, truth, camera, base = view.scene, view.truth, view.camera, view.pose
     fig = Figure(figsize=(14.0, 6.2), layout="constrained")
     ax, axd = fig.subplots(1, 2, width_ratios=[1.0, 1.05])
@@ -106,13 +106,7 @@ def scored_figure(view, judged, frame, chair, title: str):
         ax.scatter(P[:, 0], P[:, 1], s=0.2, c="#555555", alpha=0.25, linewidths=0, zorder=1.5)
     draw_perceived(ax, judged.result)
     draw_detections(ax, judged, truth)
-    x0, x1, y0, y1 = scene_limits(scene, [wheelchair_outline(chair, base)])
-    ax.set_xlim(x0, x1)
-    ax.set_ylim(y0, y1)
-    ax.set_aspect("equal")
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    ax.grid(True, lw=0.3, alpha=0.5)
+    topdown_axes(ax, scene_limits(scene, [wheelchair_outline(chair, base)]))
     s = judged.score
     ax.set_title(f"{title}\n{s.safe_locations} safe location(s) seen: TP {s.tp}, TN {s.tn}, FP {s.fp}, FN {s.fn}, "
                  f"duplicates {s.duplicates}, unobserved {s.unobserved_detections}", fontsize=9)

@@ -1,5 +1,6 @@
-"""What one episode measured: outcome, chosen and intended location, final error against the
-oracle's exact dock pose, clearance, collisions, path, timing."""
+"""What one autonomous episode measured, computed from its record (assist/docking/record.py), the
+ground truth and the exact map: outcome, the true seat of the chosen location, final error against
+that seat's exact dock pose, clearance, collisions, path, timing. The control code never sees this."""
 
 from __future__ import annotations
 
@@ -34,7 +35,6 @@ class EpisodeResult:
     chosen: str | None              # candidate key
     chosen_location_world: Pose2D | None
     seat: str | None                # the oracle seat the chosen location stands for (assist/evaluation/truth_match.py)
-    intended: str | None
     lateral_error_m: float | None   # true final pose vs that seat's exact dock pose, across the approach line
     longitudinal_error_m: float | None
     heading_error_deg: float | None
@@ -79,25 +79,35 @@ def _driven(track) -> tuple[float, float]:
     return float(step.sum()), float(step[fwd < 0].sum())
 
 
-def episode_metrics(ep, outcome: str, reason: str, wall_s: float) -> EpisodeResult:
-    s, w, track = ep.s, ep.w, ep.track
+def episode_metrics(record, truth, chair, exact_validity_for=None) -> EpisodeResult:
+    """The episode's figures against the ground truth. `exact_validity_for(poses)`: the footprint
+    validity on the exact map covering the driven track (assist/evaluation/exact_map.py), for the
+    clearance; None leaves the clearance out."""
+    track = record.track
+    chosen_world = record.chosen_o2w.compose(record.chosen.location) \
+        if record.chosen is not None and record.chosen_o2w is not None else None
     ref = lat = lon = head = None
-    if s.chosen_world is not None:
-        ref = seat_for(ep.truth, s.chosen_world, ep.k.chair)
+    if chosen_world is not None:
+        ref = seat_for(truth, chosen_world, chair)
     if ref is not None:
-        final = w.true_pose().relative_to(ref.dock)
+        final = record.final_true.relative_to(ref.dock)
         lat, lon = final.y_m, final.x_m
-        head = math.degrees(angle_diff(w.true_pose().yaw_rad, ref.dock.yaw_rad))
+        head = math.degrees(angle_diff(record.final_true.yaw_rad, ref.dock.yaw_rad))
     length, rev = _driven(track)
     clearance = None
-    if getattr(ep, "exact_validity_for", None) is not None and track.true:
-        exact = ep.exact_validity_for([Pose2D(*p) for p in track.true])
+    if exact_validity_for is not None and track.true:
+        exact = exact_validity_for([Pose2D(*p) for p in track.true])
         clearance = min(exact.clearance_m(*p) for p in track.true)
     med = lambda xs: float(np.median(xs)) if xs else None  # noqa: E731
+    o2w = record.candidates_o2w
+    seen = tuple(SeenLocation(c.key, o2w.compose(c.location), c.status, c.confidence)
+                 for c in record.candidates) if o2w is not None else ()
     return EpisodeResult(
-        outcome, reason, outcome == "docked" and not track.contacts,
-        s.chosen.key if s.chosen else None, s.chosen_world, ref.seat_id if ref else None,
-        getattr(ep, "intended", None), lat, lon, head, clearance, tuple(track.contacts), length, rev,
-        _gear_changes(track), w.sim_time_s, wall_s, s.replans, s.tries, tuple(s.log),
-        med(s.perception_ms), med(s.planning_ms), tuple(getattr(s, "candidates_world", ())), track,
+        outcome=record.outcome, reason=record.reason, success=record.outcome == "docked" and not track.contacts,
+        chosen=record.chosen.key if record.chosen else None, chosen_location_world=chosen_world,
+        seat=ref.seat_id if ref else None, lateral_error_m=lat, longitudinal_error_m=lon, heading_error_deg=head,
+        min_clearance_m=clearance, collisions=tuple(track.contacts), path_length_m=length, reverse_m=rev,
+        cusps=_gear_changes(track), duration_s=record.duration_s, wall_s=record.wall_s, replans=record.replans,
+        tries=record.tries, log=record.log, perception_ms_median=med(record.perception_ms),
+        planning_ms_median=med(record.planning_ms), candidates_world=seen, track=track,
         outside_free_m=ref.outside_m if ref else None)

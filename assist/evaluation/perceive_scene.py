@@ -1,30 +1,30 @@
-"""`dockassist perceive --scene`: perception on a simulated view, scored against the ground truth.
+"""Perception on a simulated scene view, scored against the ground truth (`dockassist perceive --scene`,
+`experiment paper-table2`, `experiment perception-scenes`).
 
 The frame is rendered at the scene's viewpoint with the Kinect noise model (seeded), perception
 runs with the true camera pose, and every detection is judged by `assist.evaluation.scoring` against the
 oracle. A noise-free render of the same view decides which seats, and which detected boxes, the
-camera saw at all (those it did not are counted apart as unobserved). The same pieces serve
-`dockassist experiment paper-table2`.
+camera saw at all (those it did not are counted apart as unobserved).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
-import sys
 import time
 import zlib
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
+from assist.docking.sensing import intrinsics_of
 from assist.evaluation.scene_diagnosis import diagnosis, edge_in_view, match_seats, seat_dict
 from assist.evaluation.scoring import EDGE_TOL_M, HEADING_TOL_DEG, Score, score
-from assist.docking.sensing import intrinsics_of
-from common.config import load_stage
-from common.errors import InputError
 from common.geometry import Pose2D
 from common.robot import CameraConfig, WheelchairConfig
+from perception.pipeline import perceive
+from sim.oracle import ground_truth, observe
+from sim.world import World
 
 
 @dataclass(frozen=True)
@@ -60,13 +60,18 @@ class Judged:
     matches: dict           # seat id -> index of the true positive that found it (observed seats only)
 
 
-def view_pose(scene, name: str | None) -> tuple[str, Pose2D]:
-    """The named viewpoint (the first one, or the wheelchair start, when no name is given)."""
-    if name is not None:
-        return str(name), scene.viewpoint(name).pose  # ConfigError naming the scene file and its viewpoints
-    if scene.viewpoints:
-        return scene.viewpoints[0].name, scene.viewpoints[0].pose
-    return "wheelchair_start", scene.wheelchair_start.pose
+@dataclass(frozen=True)
+class PerceivedView:
+    """One noisy frame of a scene view, perceived, scored and diagnosed (`dockassist perceive --scene`)."""
+
+    view: SceneView
+    frame: object           # sim.camera.DepthFrame perceived (the noise-free one when the camera has no noise)
+    judged: Judged
+    diagnosis: dict         # assist.evaluation.scene_diagnosis.diagnosis
+
+    @property
+    def noisy(self) -> bool:
+        return self.frame is not self.view.ideal
 
 
 def noise_key(seed: int, run: int, scene: str, view: str) -> tuple[int, int, int]:
@@ -84,17 +89,26 @@ def frame_rngs(*key: int) -> tuple[np.random.Generator, np.random.Generator]:
 
 def scene_view(world, scene, name: str, pose: Pose2D, truth, camera: CameraConfig) -> SceneView:
     """Render the noise-free frame of `world` (the chair standing at `pose`) and observe `truth` in it."""
-    from sim.oracle import observe
     ideal = world.render(None, noise=False)
     seen = observe(truth, ideal.depth_m, ideal.T_world_camera, ideal.intrinsics, camera)
     return SceneView(scene, name, pose, ideal, seen, tuple(scene.solids()), camera)
+
+
+def noisy_frames(scene, name: str, pose: Pose2D, truth, runs: int, seed: int, chair: WheelchairConfig,
+                 camera: CameraConfig):
+    """(run, seed key, view, frame) of runs 0..runs-1 at one viewpoint, all rendered in one world; run k
+    is the frame of `dockassist perceive --scene NAME --view V --seed seed+k`."""
+    with World(scene, chair, camera, start=pose) as world:
+        view = scene_view(world, scene, name, pose, truth, camera)
+        for k in range(runs):
+            key = noise_key(seed, k, scene.name, name)
+            yield k, key, view, world.render(frame_rngs(*key)[0]) if camera.noise else view.ideal
 
 
 def judge(frame, view: SceneView, pcfg, chair: WheelchairConfig, rng: np.random.Generator,
           only_free: bool = False) -> Judged:
     """Perceive one rendered frame with its true camera pose and score it. With `only_free`, only
     the locations perception called free are scored (those it called unobserved are dropped)."""
-    from perception.pipeline import perceive
     t0 = time.perf_counter()
     result = perceive(frame.points, frame.T_world_camera, pcfg, camera=intrinsics_of(frame, view.camera), rng=rng,
                       wheelchair=chair)
@@ -102,65 +116,34 @@ def judge(frame, view: SceneView, pcfg, chair: WheelchairConfig, rng: np.random.
     return rescore(result, view, dt, only_free)
 
 
+def judged_frame(frame, view: SceneView, pcfg, chair: WheelchairConfig, key: tuple) -> tuple[Judged, Judged, dict]:
+    """(all locations scored, only those called free scored, diagnosis) of one frame, perceived with
+    the perception stream of its seed `key`."""
+    judged = judge(frame, view, pcfg, chair, frame_rngs(*key)[1])
+    free = rescore(judged.result, view, judged.perceive_s, only_free=True)
+    return judged, free, diagnosis(judged, view, pcfg)
+
+
 def rescore(result, view: SceneView, perceive_s: float = 0.0, only_free: bool = False) -> Judged:
     """Score a perception result of `view` (all its locations, or only those called free)."""
     if only_free:
-        result = _only_free(result)
+        result = dataclasses.replace(result, candidates=tuple(c for c in result.candidates if c.status == "free"))
     s = score(result.candidates, view.truth, list(view.solids), visibility=view.visibility)
     return Judged(result, s, perceive_s, match_seats(s, result.candidates, view.truth))
 
 
-def _only_free(result):
-    import dataclasses
-    return dataclasses.replace(result, candidates=tuple(c for c in result.candidates if c.status == "free"))
+def perceive_view(scene, name: str, pose: Pose2D, seed: int, pcfg, chair: WheelchairConfig,
+                  camera: CameraConfig) -> PerceivedView:
+    """Render the view `name` at `pose` with noise seeded by `seed` (run 0), perceive, score, diagnose."""
+    # Unpacking the one frame runs the generator to its end, which closes the world.
+    [(_, key, view, frame)] = noisy_frames(scene, name, pose, ground_truth(scene, chair), 1, seed, chair, camera)
+    judged = judge(frame, view, pcfg, chair, frame_rngs(*key)[1])
+    return PerceivedView(view, frame, judged, diagnosis(judged, view, pcfg))
 
 
-# ---------------------------------------------------------------- the hook of `dockassist perceive --scene`
-
-def perceive_scene(args) -> int:
-    """Render `args.scene` at `args.view` with noise seeded by `args.seed`, perceive, score; report."""
-    if args.camera_height is not None or args.camera_pitch_deg is not None:
-        raise InputError("--camera-height and --camera-pitch-deg go with --cloud: a scene view has its true camera "
-                         "pose, which perception is given")
-    if args.png and Path(args.png).suffix.lower() != ".png":
-        raise InputError(f"--png {args.png}: the figure is written as PNG; name the file *.png")
-    from perception.config import load_perception_config
-    from sim.oracle import ground_truth
-    from sim.scene import load_scene
-    from sim.world import World
-
-    pcfg = load_perception_config(args.config)
-    scene = load_scene(args.scene)
-    name, pose = view_pose(scene, args.view)
-    chair = load_stage(WheelchairConfig, "wheelchair")
-    camera = load_stage(CameraConfig, "camera")
-    noise_rng, perception_rng = frame_rngs(*noise_key(args.seed, 0, scene.name, name))
-    with World(scene, chair, camera, start=pose) as world:
-        view = scene_view(world, scene, name, pose, ground_truth(scene, chair), camera)
-        frame = world.render(noise_rng) if camera.noise else view.ideal
-    judged = judge(frame, view, pcfg, chair, perception_rng)
-    diag = diagnosis(judged, view, pcfg)
-    if args.png:
-        from assist.draw.scored import scored_figure
-        out = Path(args.png)
-        try:
-            out.parent.mkdir(parents=True, exist_ok=True)
-            scored_figure(view, judged, frame, chair, f"{scene.name}, view {name}, seed {args.seed}").savefig(out, dpi=140)
-        except OSError as e:
-            raise InputError(f"--png {out}: cannot write the figure ({e.strerror or e})") from None
-        print(f"wrote {out}", file=sys.stderr)
-    if args.json:
-        from assist.cli import emit_json
-        emit_json(scene_document(view, args.seed, frame is not view.ideal, frame, judged, diag))
-    else:
-        from assist.commands.perceive import report
-        report(judged.result, False)
-        _print_score(judged, diag)
-    return 0
-
-
-def scene_document(view: SceneView, seed: int, noisy: bool, frame, judged: Judged, diag: dict) -> dict:
+def scene_document(seen: PerceivedView, seed: int) -> dict:
     """The perception result's JSON with each location's verdict, the score, the oracle's seats and the diagnosis."""
+    view, judged = seen.view, seen.judged
     doc = judged.result.to_dict()
     for loc, lab in zip(doc["locations"], judged.score.labels):
         loc["verdict"], loc["verdict_reason"] = lab.verdict, lab.reason
@@ -168,25 +151,11 @@ def scene_document(view: SceneView, seed: int, noisy: bool, frame, judged: Judge
     doc.update({
         "source": f"scene {view.scene.name} view {view.name}",
         "scene": view.scene.name, "view": {"name": view.name, **p.to_dict(), "yaw_deg": math.degrees(p.yaw_rad)},
-        "seed": seed, "noise": bool(noisy), "T_world_camera": frame.T_world_camera,
+        "seed": seed, "noise": bool(seen.noisy), "T_world_camera": seen.frame.T_world_camera,
         "perceive_s": judged.perceive_s,
         "score": judged.score.to_dict(),
         "scoring": {"edge_tol_m": EDGE_TOL_M, "heading_tol_deg": HEADING_TOL_DEG},
         "seats": [seat_dict(s, judged.matches.get(s.id), view.edge_in_view(s)) for s in view.truth.seats],
-        "diagnosis": diag,
+        "diagnosis": seen.diagnosis,
     })
     return doc
-
-
-def _print_score(judged: Judged, diag: dict) -> None:
-    s = judged.score
-    p = "-" if s.precision is None else f"{s.precision:.3f}"
-    r = "-" if s.recall is None else f"{s.recall:.3f}"
-    print(f"score: {s.safe_locations} safe location(s) seen of {s.seats} seat(s); TP {s.tp}, TN {s.tn}, FP {s.fp}, "
-          f"FN {s.fn}, duplicates {s.duplicates}, unobserved detections {s.unobserved_detections}; "
-          f"precision {p}, recall {r}")
-    for l in s.labels:
-        print(f"  location {l.index}: {l.verdict} ({l.reason})" + (f" on {l.where}" if l.where else ""))
-    for m in diag["missed_seats"]:
-        print(f"  missed seat {m['seat']}: {m['reason']} (box {100 * m['observed_fraction']:.0f}% seen, "
-              f"edge {100 * m['edge_in_view']:.0f}% in view)")

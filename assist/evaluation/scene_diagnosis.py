@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from assist.evaluation.scoring import EDGE_TOL_M, Score
+from assist.evaluation.scoring import EDGE_TOL_M, Score, along_segment
 from common.geometry import Pose2D, angle_diff, oriented_box_corners, polygons_overlap
 from sim.visibility import observed_mask
 
@@ -81,10 +81,7 @@ def nearest_true_edge(location: Pose2D, truth) -> dict | None:
     best = None
     for st in truth.structures:
         for e in st.edges:
-            p0, p1 = np.array(e.start_xy), np.array(e.end_xy)
-            t = (p1 - p0) / e.length_m
-            s = float(np.dot(location.xy - p0, t))
-            d = float(np.hypot(*(location.xy - (p0 + np.clip(s, 0.0, e.length_m) * t))))
+            d, s = along_segment(location.xy, e.start_xy, e.end_xy, e.length_m)
             head = math.degrees(angle_diff(location.yaw_rad, math.atan2(e.normal_xy[1], e.normal_xy[0])))
             cand = {"edge": f"{st.id}.{e.side}", "distance_m": d, "heading_error_deg": head, "along_m": s,
                     "edge_length_m": e.length_m}
@@ -108,11 +105,7 @@ def _on_perceived_edge(st, e, xy: np.ndarray) -> tuple[float, float]:
     if e.kind == "circle":
         r = xy - np.array(st.center_xy)
         return abs(float(np.hypot(*r)) - st.radius_m), st.radius_m * (math.atan2(r[1], r[0]) % (2 * math.pi))
-    p0, p1 = np.array(e.start_xy), np.array(e.end_xy)
-    L = max(float(np.hypot(*(p1 - p0))), 1e-9)
-    t = (p1 - p0) / L
-    s = float(np.dot(xy - p0, t))
-    return float(np.hypot(*(xy - (p0 + np.clip(s, 0.0, L) * t)))), s
+    return along_segment(xy, e.start_xy, e.end_xy, max(float(np.hypot(*np.subtract(e.end_xy, e.start_xy))), 1e-9))
 
 
 def _covered(intervals, s0: float, s1: float, period: float | None) -> float:

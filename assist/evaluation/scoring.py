@@ -88,14 +88,19 @@ class _Place:
     interval: int | None  # index into the edge's free intervals
 
 
+def along_segment(xy: np.ndarray, start_xy, end_xy, length_m: float) -> tuple[float, float]:
+    """(distance of the point `xy` from the segment, its position along the segment from the start), metres."""
+    p0, p1 = np.array(start_xy), np.array(end_xy)
+    t = (p1 - p0) / length_m
+    s = float(np.dot(xy - p0, t))
+    return float(np.hypot(*(xy - (p0 + np.clip(s, 0.0, length_m) * t)))), s
+
+
 def _on_structure(st: StructureTruth, loc: Pose2D, tol_m: float, tol_rad: float):
     """Best (distance, _Place) of `loc` on this structure's edges, or None."""
     best = None
     for e in st.edges:
-        p0, p1 = np.array(e.start_xy), np.array(e.end_xy)
-        t = (p1 - p0) / e.length_m
-        s = float(np.dot(loc.xy - p0, t))
-        d = float(np.hypot(*(loc.xy - (p0 + np.clip(s, 0, e.length_m) * t))))
+        d, s = along_segment(loc.xy, e.start_xy, e.end_xy, e.length_m)
         if d > tol_m or abs(angle_diff(loc.yaw_rad, math.atan2(e.normal_xy[1], e.normal_xy[0]))) > tol_rad:
             continue
         iv = next((i for i, f in enumerate(e.free) if f.start_m - tol_m <= s <= f.end_m + tol_m), None)

@@ -11,6 +11,8 @@ import math
 
 import numpy as np
 
+from assist.experiments._tables import stats
+
 EPISODE_COLUMNS = ["episode", "kind", "scene", "start", "seed", "target_seat", "second_seat", "change_planned_s",
                    "assisted", "outcome", "success", "intended_seat", "final_seat", "inferred_correct",
                    "time_to_correct_commit_s", "wrong_commitments", "commitments", "lateral_error_m",
@@ -20,13 +22,6 @@ EPISODE_COLUMNS = ["episode", "kind", "scene", "start", "seed", "target_seat", "
                    "perceived_seats"]
 BELIEF_COLUMNS = ["episode", "t_s", "seat", "posterior", "committed", "top"]
 MODES = ("assisted", "unassisted")
-
-
-def _stats(values, *which) -> dict:
-    """{median, p90, max, ...} of the values that are not None (None when there are none)."""
-    v = np.array([x for x in values if x is not None], float)
-    fns = {"median": np.median, "p90": lambda a: np.percentile(a, 90), "max": np.max, "mean": np.mean}
-    return {k: (float(fns[k](v)) if v.size else None) for k in which} | {"n": int(v.size)}
 
 
 def _censored_stats(values) -> dict:
@@ -48,13 +43,13 @@ def summarise(rows: list[dict]) -> dict:
     return {"episodes": n,
             "inferred_correct_rate": sum(1 for r in rows if r["inferred_correct"] is True) / n,
             "no_commitment": sum(1 for r in rows if r["inferred_correct"] is None),
-            "time_to_correct_commit_s": _stats([r["time_to_correct_commit_s"] for r in rows], "median", "p90"),
+            "time_to_correct_commit_s": stats([r["time_to_correct_commit_s"] for r in rows], "median", "p90"),
             "wrong_commitments_per_episode": sum(r["wrong_commitments"] for r in rows) / n,
             "success_rate": sum(1 for r in rows if r["success"]) / n,
             "episodes_with_collision": sum(1 for r in rows if r["collisions"]),
             "collisions": sum(r["collisions"] for r in rows),
-            "input_effort": _stats([r["input_effort"] for r in rows], "median"),
-            "input_time_s": _stats([r["input_time_s"] for r in rows], "median"),
+            "input_effort": stats([r["input_effort"] for r in rows], "median"),
+            "input_time_s": stats([r["input_time_s"] for r in rows], "median"),
             "outcomes": {o: sum(1 for r in rows if r["outcome"] == o) for o in sorted({r["outcome"] for r in rows})}}
 
 

@@ -1,4 +1,4 @@
-"""The paper's Table II as data, and the printed table, CSV and chart of `experiment paper-table2`.
+"""The paper's Table II as data, and the printed table and chart of `experiment paper-table2`.
 
 Jain & Argall, "Automated Perception of Safe Docking Locations with Alignment Information for
 Assistive Wheelchairs", Table II ("Performance evaluation at varying offset angles on different
@@ -9,9 +9,10 @@ and -45 degrees offset, circular ones from one view.
 
 from __future__ import annotations
 
-import csv
 from dataclasses import dataclass
 from pathlib import Path
+
+import numpy as np
 
 COUNTS = ("safe", "tp", "tn", "fp", "fn")
 ANGLE_GROUPS = ("0", "45", "-45", "round")
@@ -115,45 +116,53 @@ def print_table(method: str, rows: list[dict], runs: int, out) -> None:
               f"{_fmt(by_view[v]['unobserved_detections'] for v in views)}", file=out)
 
 
+def print_counts(heading: str, counts: dict, out) -> None:
+    """`heading`, then one line per (reason, count)."""
+    print(heading, file=out)
+    for reason, n in counts.items():
+        print(f"  {n:5d}  {reason}", file=out)
+
+
+def _groups(doc: dict):
+    """(method, named on its first row only; angle group; its summary; the method's results) of every row."""
+    for m, res in doc["results"].items():
+        for g, s in res["summary"].items():
+            yield (m if g == "all" else ""), g, s, res
+
+
 def print_summary(doc: dict, out) -> None:
     paper = doc["paper"]["summary"]
     print("\nPrecision and recall, ours [paper]:", file=out)
     print(f"{'method':20s} {'angle':6s} {'TP':>5s} {'FP':>5s} {'FN':>5s}   {'precision':17s} {'recall':17s} "
           f"{'perceive ms (median)'}", file=out)
-    for m, res in doc["results"].items():
-        for g, s in res["summary"].items():
-            p = paper.get(g, {})
-            ms = f"{res['perceive_ms']['median']:.0f}" if g == "all" and res["perceive_ms"]["median"] is not None else ""
-            print(f"{m if g == 'all' else '':20s} {g:6s} {s['tp']:5d} {s['fp']:5d} {s['fn']:5d}   "
-                  f"{_ratio(s['precision'])} [{_ratio(p.get('precision'))}]   "
-                  f"{_ratio(s['recall'])} [{_ratio(p.get('recall'))}]   {ms}", file=out)
+    for m, g, s, res in _groups(doc):
+        p = paper.get(g, {})
+        ms = f"{res['perceive_ms']['median']:.0f}" if g == "all" and res["perceive_ms"]["median"] is not None else ""
+        print(f"{m:20s} {g:6s} {s['tp']:5d} {s['fp']:5d} {s['fn']:5d}   "
+              f"{_ratio(s['precision'])} [{_ratio(p.get('precision'))}]   "
+              f"{_ratio(s['recall'])} [{_ratio(p.get('recall'))}]   {ms}", file=out)
     print("\nDiagnostics beside the headline: precision / recall scoring only the locations perception called "
           "free (not those it called unobserved); recall over the seats whose edge the noise-free frame saw:", file=out)
-    for m, res in doc["results"].items():
-        for g, s in res["summary"].items():
-            f = s["only_free"]
-            print(f"{m if g == 'all' else '':20s} {g:6s} only free: TP {f['tp']:4d} FP {f['fp']:4d} FN {f['fn']:4d}  "
-                  f"precision {_ratio(f['precision'])} recall {_ratio(f['recall'])};  missed with edge out of view "
-                  f"{s['fn_edge_out_of_view']:4d}, recall with edge in view {_ratio(s['recall_edge_in_view'])}", file=out)
+    for m, g, s, _ in _groups(doc):
+        f = s["only_free"]
+        print(f"{m:20s} {g:6s} only free: TP {f['tp']:4d} FP {f['fp']:4d} FN {f['fn']:4d}  "
+              f"precision {_ratio(f['precision'])} recall {_ratio(f['recall'])};  missed with edge out of view "
+              f"{s['fn_edge_out_of_view']:4d}, recall with edge in view {_ratio(s['recall_edge_in_view'])}", file=out)
     print("\nClear floor space (ADA 30 x 48 in) in front of the true positives, not part of the counts above "
           "(a seat is its box): blocked in the true geometry (oracle, below the knee height) / reported blocked by "
           "perception (floor_clear false, up to the seated user's head); perception against the oracle at the same "
           "locations: agree, perception clear where the oracle is blocked, perception blocked where the oracle is "
           "clear, floor not seen by perception:", file=out)
-    for m, res in doc["results"].items():
-        for g, s in res["summary"].items():
-            f = s["floor"]
-            print(f"{m if g == 'all' else '':20s} {g:6s} TP {s['tp']:4d}: blocked {f['tp_floor_blocked_truth']:3d} true / "
-                  f"{f['tp_floor_blocked']:3d} perceived;  agree {f['agree']:4d}, perceived clear but blocked "
-                  f"{f['missed_block']:3d}, perceived blocked but clear {f['extra_block']:3d}, not seen {f['unseen']:3d}",
-                  file=out)
+    for m, g, s, _ in _groups(doc):
+        f = s["floor"]
+        print(f"{m:20s} {g:6s} TP {s['tp']:4d}: blocked {f['tp_floor_blocked_truth']:3d} true / "
+              f"{f['tp_floor_blocked']:3d} perceived;  agree {f['agree']:4d}, perceived clear but blocked "
+              f"{f['missed_block']:3d}, perceived blocked but clear {f['extra_block']:3d}, not seen {f['unseen']:3d}",
+              file=out)
     for m, res in doc["results"].items():
         for title, key in (("false positives by reason", "fp_reasons"), ("false negatives by reason", "fn_reasons")):
-            items = res[key]
-            if items:
-                print(f"\n{m}: {title}:", file=out)
-                for reason, n in items.items():
-                    print(f"  {n:5d}  {reason}", file=out)
+            if res[key]:
+                print_counts(f"\n{m}: {title}:", res[key], out)
         st = res["verdicts_by_status"]
         if st:
             print(f"\n{m}: verdicts by perception status: "
@@ -162,18 +171,10 @@ def print_summary(doc: dict, out) -> None:
 
 # ---------------------------------------------------------------- files
 
-def write_csv(frames: list[dict], path: Path) -> None:
-    with open(path, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(frames[0]))
-        w.writeheader()
-        w.writerows(frames)
-
-
 def write_chart(doc: dict, path: Path) -> None:
     """Recall and precision per (configuration, angle) for each method beside the paper's, and
     per offset angle overall."""
-    import numpy as np
-    from matplotlib.figure import Figure
+    from matplotlib.figure import Figure  # matplotlib is imported only when --out asks for the chart
 
     methods = list(doc["results"])
     keys = [(r["scene"], r["view"]) for r in doc["results"][methods[0]]["rows"]]

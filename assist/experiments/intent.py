@@ -22,50 +22,35 @@ Per-episode seeds are derived from --seed, the scene and the user kind.
 
 from __future__ import annotations
 
-import csv
 import dataclasses
+import functools
 import sys
 import time
-import zlib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from assist.experiments._args import count_arg, seed_arg
+from assist.evaluation.views import starts
+from assist.experiments._intent_report import (BELIEF_COLUMNS, EPISODE_COLUMNS, pick_examples, print_report,
+                                               summarise_all)
+from assist.experiments._intent_setup import (CHANGE_AFTER_COMMIT_S, FOLLOW_WITHIN_S, LEVEL_NAMES, LEVELS,
+                                              belief_overrides, belief_settings, episode_seed, level_named, level_user)
+from assist.experiments._tables import contact_names
+from assist.outputs import optional_folder, report, write_csv, writing_into
+from assist.users.specs import NoInputUserSpec, TargetChange, TargetSpec, load_user
+from common.config import to_dict
 from common.errors import InputError
+from sim.scene import load_scene, shipped_scenes
 
 
-@dataclass(frozen=True)
-class NoiseLevel:
-    name: str
-    base_user: str      # config/users/<base_user>.yaml
-    overrides: tuple    # (field, value) pairs replaced in the base spec
-    doc: str
-
-
-# Users of increasing noise, each a shipped user with a few fields changed. The tremor user keeps
-# its 0.5 s reaction and 5 Hz tremor (config/users/steer_tremor.yaml); "high" also rests between
-# bursts of input as config/users/steer_intermittent.yaml does (mean cycle 4 s), on 70 % of the time.
-LEVELS = (
-    NoiseLevel("steady", "steer_steady", (), "steer_steady: noise 0.05, reaction 0.3 s"),
-    NoiseLevel("moderate", "steer_tremor", (("noise_std", 0.15), ("tremor_amplitude", 0.1)),
-               "steer_tremor with noise 0.15, 5 Hz tremor 0.1, reaction 0.5 s"),
-    NoiseLevel("high", "steer_tremor", (("noise_std", 0.3), ("tremor_amplitude", 0.2), ("duty", 0.7),
-                                        ("input_period_s", 4.0)),
-               "steer_tremor with noise 0.3, 5 Hz tremor 0.2, reaction 0.5 s, input 70 % of the time in bursts"),
-)
-LEVEL_NAMES = tuple(lv.name for lv in LEVELS)
 CHANGE_USER = "change_mind"
 CHANGE_KIND = "change_mind"
-# The change of mind comes this long after the system committed to the first seat: the user has
-# seen the assistance take over (a 0.3 s reaction, docs/users.md, and a moment to decide), and the
-# chair is still far enough out that the camera sees both seats (close to the table it sees only
-# the seat ahead, and the belief holds perceived locations only).
-CHANGE_AFTER_COMMIT_S = 1.0
 # Change-of-mind episodes per scene: one per scene left the median to 5 or 6 episodes.
 CHANGE_RUNS = 3
-# "A change of mind followed within 2 s" (issue #6, targets).
-FOLLOW_WITHIN_S = 2.0
+# At most this many change-of-mind episodes per scene: each is a pilot and two episodes of a minute or so.
+CHANGE_RUNS_MAX = 100
 # --quick: one scene with two seats in view and the moderate user, the change of mind included.
 QUICK_SCENES = ("table_rotated",)
 QUICK_LEVELS = ("moderate",)
@@ -83,12 +68,13 @@ def register(sub):
     p.add_argument("--change-noise", metavar="LEVEL", choices=LEVEL_NAMES,
                    help=f"the change-of-mind user steers with this level's noise, tremor and reaction, of "
                         f"{', '.join(LEVEL_NAMES)} (default: config/users/{CHANGE_USER}.yaml as it is)")
-    p.add_argument("--change-runs", type=int, metavar="N",
+    p.add_argument("--change-runs", metavar="N",
+                   type=count_arg("--change-runs", 0, CHANGE_RUNS_MAX, "per scene; each is three simulated episodes"),
                    help=f"change-of-mind episodes per scene, each with its own target and noise (default {CHANGE_RUNS}; "
                         "--quick: 1)")
     p.add_argument("--set", nargs="+", metavar="FIELD=VALUE", dest="belief_set",
                    help="replace belief fields of config/intent.yaml, e.g. --set turn_toward_nats_per_s=2.5")
-    p.add_argument("--seed", type=int, default=0, help="base seed of every episode (default 0)")
+    p.add_argument("--seed", type=seed_arg(), default=0, help="base seed of every episode (default 0)")
     p.add_argument("--quick", action="store_true",
                    help=f"a handful of episodes: scene {', '.join(QUICK_SCENES)} unless --scenes, level moderate unless --noise")
     p.add_argument("--out", metavar="DIR", help="write episodes.csv, beliefs.csv and PNG plots here")
@@ -96,63 +82,21 @@ def register(sub):
     p.set_defaults(func=run)
 
 
-def belief_settings(items: list[str] | None, over: dict | None = None):
-    """config/intent.yaml with the `--set FIELD=VALUE` belief fields replaced (`over`: those
-    fields already parsed by `belief_overrides`), validated."""
-    from assist.intent.config import IntentConfig, load_intent_config
-    from common.config import from_dict, to_dict
-    stage = load_intent_config()
-    over = belief_overrides(items) if over is None else over
-    return dataclasses.replace(stage, belief=from_dict(IntentConfig, to_dict(stage.belief) | over)) if over else stage
-
-
-def belief_overrides(items: list[str] | None) -> dict:
-    """{field: value} of `--set FIELD=VALUE` words, each checked against the belief config."""
-    from assist.experiments.intent_sweep import configs, parse_settings
-    return configs(parse_settings(items, grid=False), [])[0]
-
-
-def episode_seed(base: int, *keys: str) -> int:
-    """A seed for one (scene, user kind, ...) from the base seed, stable across runs and machines."""
-    words = [base] + [zlib.crc32(k.encode()) for k in keys]
-    return int(np.random.SeedSequence(words).generate_state(1)[0])
-
-
-def level_user(level: NoiseLevel):
-    from assist.users.scripted import load_user
-    spec = load_user(level.base_user)
-    return dataclasses.replace(spec, description=level.doc, **dict(level.overrides))
-
-
 def change_user(level_name: str | None):
     """config/users/change_mind.yaml, or the steering user of a noise level, who then changes their mind
     (the targets and the change instant are set per episode)."""
-    from assist.users.scripted import load_user
-    if level_name is None:
-        return load_user(CHANGE_USER)
-    return level_user(next(lv for lv in LEVELS if lv.name == level_name))
+    return load_user(CHANGE_USER) if level_name is None else level_user(level_named(level_name))
 
 
 def aimed_at(spec, seat):
-    from assist.users.scripted import TargetSpec
     return dataclasses.replace(spec, target=TargetSpec(near_xy_m=(seat.location.x_m, seat.location.y_m)))
 
 
 def changing_user(spec, first, second, at_s: float | None):
     """`spec` aimed at `first`, changing to `second` at `at_s` (never when None)."""
-    from assist.users.scripted import TargetChange, TargetSpec
     changes = () if at_s is None else (
         TargetChange(at_s=at_s, target=TargetSpec(near_xy_m=(second.location.x_m, second.location.y_m))),)
     return dataclasses.replace(aimed_at(spec, first), changes=changes)
-
-
-def starts(scene) -> list:
-    """(name, pose) of every viewpoint, then the wheelchair start when it is none of them."""
-    out = [(v.name, v.pose) for v in scene.viewpoints]
-    s = scene.wheelchair_start.pose
-    if all(abs(s.x_m - p.x_m) + abs(s.y_m - p.y_m) > 0.05 or abs(s.yaw_rad - p.yaw_rad) > 1e-3 for _, p in out):
-        out.append(("start", s))
-    return out
 
 
 def seen_seats(labels) -> list[str]:
@@ -160,15 +104,14 @@ def seen_seats(labels) -> list[str]:
     return sorted({x for x in labels if x and not x.startswith("none@")})
 
 
-def choose_start(scene, truth, stack, seed: int):
-    """(start name, pose, seats seen) of the start whose first frame shows the most seats."""
-    from assist.shared_control.loop import run_shared_episode
-    from assist.users.scripted import NoInputUserSpec
+def choose_start(scene, truth, episode, seed: int):
+    """(start name, pose, seats seen) of the start whose first frame shows the most seats;
+    `episode`: assist.runner.run_shared_episode with the stack bound."""
     usable = {s.id for s in truth.seats if s.dock_free and s.floor_clear}
     best = None
     for name, pose in starts(scene):
         # A zero-length episode: the world, the first full perception frame and its seat labels only.
-        r = run_shared_episode(scene, NoInputUserSpec(), start=pose, seed=seed, stack=stack, timeout_s=0.0)
+        r = episode(scene, NoInputUserSpec(), start=pose, seed=seed, timeout_s=0.0)
         seats = seen_seats(r.labels)
         if best is None or len(seats) > len(best[2]):
             best = (name, pose, seats)
@@ -218,8 +161,7 @@ def episode_row(episode: int, kind: str, meta: dict, result) -> dict:
             "inferred_correct": r.inferred_correct, "time_to_correct_commit_s": r.time_to_correct_commit_s,
             "wrong_commitments": r.wrong_commitments, "commitments": r.commitments,
             "lateral_error_m": r.lateral_error_m, "heading_error_deg": r.heading_error_deg,
-            "collisions": len(r.collisions),
-            "collision_parts": ";".join(sorted({f"{c.chair_part}>{c.other_owner}:{c.other_part}" for c in r.collisions})),
+            "collisions": len(r.collisions), "collision_parts": ";".join(sorted(set(contact_names(r.collisions)))),
             "input_effort": r.input_effort, "input_time_s": r.input_time_s, "duration_s": r.duration_s,
             "wall_s": r.wall_s, "change_at_s": r.change_at_s, "change_top_after_s": r.change_top_after_s,
             "change_commit_after_s": r.change_commit_after_s, "switched_at_s": switched,
@@ -239,142 +181,177 @@ def belief_rows(episode: int, result) -> list[dict]:
     return out
 
 
+def _say(msg: str) -> None:
+    print(msg, file=sys.stderr, flush=True)
+
+
 def _progress(kind: str, row: dict) -> None:
     t = row["time_to_correct_commit_s"]
     ch = row["second_commit_after_s"]
-    print(f"[intent] {row['scene']:30s} {row['start']:5s} {kind:11s} {'assisted' if row['assisted'] else 'alone':8s} "
-          f"{row['outcome']:11s} want {row['intended_seat'] or '-':14s} got {row['final_seat'] or '-':14s} "
-          f"inferred {'-' if row['inferred_correct'] is None else ('yes' if row['inferred_correct'] else 'NO '):3s} "
-          f"commit {'-' if t is None else f'{t:.1f} s':>6s} effort {row['input_effort']:5.2f}"
-          + ("" if row["change_planned_s"] is None else
-             f" change@{row['change_planned_s']:.1f}s " + ("user did not find the second seat" if row["switched_at_s"] is None
-                                                          else f"commit+{'-' if ch is None else f'{ch:.1f}'}"))
-          + (f" COLLISION {row['collision_parts']}" if row["collisions"] else "") + f"  {row['wall_s']:.1f} s wall",
-          file=sys.stderr, flush=True)
+    _say(f"[intent] {row['scene']:30s} {row['start']:5s} {kind:11s} {'assisted' if row['assisted'] else 'alone':8s} "
+         f"{row['outcome']:11s} want {row['intended_seat'] or '-':14s} got {row['final_seat'] or '-':14s} "
+         f"inferred {'-' if row['inferred_correct'] is None else ('yes' if row['inferred_correct'] else 'NO '):3s} "
+         f"commit {'-' if t is None else f'{t:.1f} s':>6s} effort {row['input_effort']:5.2f}"
+         + ("" if row["change_planned_s"] is None else
+            f" change@{row['change_planned_s']:.1f}s " + ("user did not find the second seat" if row["switched_at_s"] is None
+                                                         else f"commit+{'-' if ch is None else f'{ch:.1f}'}"))
+         + (f" COLLISION {row['collision_parts']}" if row["collisions"] else "") + f"  {row['wall_s']:.1f} s wall")
 
 
-def _out_dir(text: str | None) -> Path | None:
-    from assist.outputs import output_folder
-    return None if text is None else output_folder(text)
+# ----------------------------------------------------------------------------- the run, step by step
+@dataclass(frozen=True)
+class _Setup:
+    """Everything the episodes need, checked and loaded before the first one runs."""
+
+    seed: int
+    change_runs: int
+    belief_set: dict
+    intent: object          # assist.intent.config.IntentStageConfig with --set applied
+    out_dir: Path | None
+    scenes: list
+    levels: list            # NoiseLevel
+    users: dict             # level name -> user spec
+    change_spec: object     # the change-of-mind user, or None
 
 
-def write_csv(rows: list[dict], path: Path, columns: list[str]) -> None:
-    with open(path, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=columns)
-        w.writeheader()
-        w.writerows(rows)
+@dataclass(frozen=True)
+class _Log:
+    """What the episodes recorded, in order."""
+
+    rows: list = field(default_factory=list)
+    beliefs: list = field(default_factory=list)
+    setups: list = field(default_factory=list)
+    results: list = field(default_factory=list)
+
+    def record(self, kind: str, meta: dict, result) -> None:
+        row = episode_row(len(self.rows), kind, meta, result)
+        self.rows.append(row)
+        self.beliefs.extend(belief_rows(row["episode"], result))
+        self.results.append(result)
+        _progress(kind, row)
 
 
-def run(args) -> int:
-    from assist.cli import emit_json
-    from assist.experiments._intent_report import (EPISODE_COLUMNS, BELIEF_COLUMNS, pick_examples, print_report,
-                                                   summarise_all)
-    from assist.shared_control.loop import run_shared_episode
-    from assist.stack import load_stack
-    from common.config import to_dict
-    from sim.oracle import ground_truth
-    from sim.scene import load_scene, shipped_scenes
-
-    if args.seed < 0:
-        raise InputError(f"--seed {args.seed}: the seed must be a whole number >= 0")
-    if args.change_runs is None:
-        args.change_runs = 1 if args.quick else CHANGE_RUNS
-    if args.change_runs < 0:
-        raise InputError(f"--change-runs {args.change_runs}: the number of runs must be a whole number >= 0")
+def _setup(args) -> _Setup:
+    """Check and load everything the episodes need, before the simulator starts."""
+    change_runs = (1 if args.quick else CHANGE_RUNS) if args.change_runs is None else args.change_runs
     belief_set = belief_overrides(args.belief_set)
     intent = belief_settings(None, belief_set)
-    out_dir = _out_dir(args.out)
+    out_dir = optional_folder(args.out)
     names = args.scenes or (list(QUICK_SCENES) if args.quick else shipped_scenes())
     scenes = [load_scene(n) for n in names]  # a bad name fails here, before any episode
     wanted = args.noise if args.noise is not None else (list(QUICK_LEVELS) if args.quick else list(LEVEL_NAMES))
     levels = [lv for lv in LEVELS if lv.name in wanted]
-    users = {lv.name: level_user(lv) for lv in levels}
-    change_spec = change_user(args.change_noise) if args.change_of_mind else None
+    return _Setup(args.seed, change_runs, belief_set, intent, out_dir, scenes, levels,
+                  {lv.name: level_user(lv) for lv in levels},
+                  change_user(args.change_noise) if args.change_of_mind else None)
+
+
+def _scene_episodes(scene, truth, s: _Setup, episode, log: _Log) -> None:
+    """Every user level at the scene's target, assisted and alone, then the change-of-mind runs;
+    `episode`: assist.runner.run_shared_episode with the stack bound."""
+    start, pose, seen = choose_start(scene, truth, episode, episode_seed(s.seed, scene.name, "probe"))
+    setup = {"scene": scene.name, "start": start, "seen_seats": seen, "target_seat": None, "second_seat": None,
+             "change_at_s": None}
+    log.setups.append(setup)
+    if not seen:
+        _say(f"[intent] {scene.name}: no seat in view from any start; skipped")
+        return
+    rng = np.random.default_rng(episode_seed(s.seed, scene.name, "target"))
+    target = truth.seat(str(rng.choice(seen)))
+    setup["target_seat"] = target.id
+    for lv in s.levels:
+        seed = episode_seed(s.seed, scene.name, lv.name)
+        meta = {"scene": scene.name, "start": start, "seed": seed, "target_seat": target.id, "second_seat": None,
+                "change_planned_s": None}
+        for assisted in (True, False):
+            log.record(lv.name, meta, episode(scene, aimed_at(s.users[lv.name], target), start=pose, seed=seed,
+                                              assisted=assisted, intent=s.intent))
+    if s.change_spec is None or len(seen) < 2:
+        return
+    setup["changes"] = []
+    for run_k in range(s.change_runs):
+        _change_episodes(scene, truth, (start, pose, seen), target, run_k, setup, s, episode, log)
+
+
+def _change_episodes(scene, truth, where, target, run_k: int, setup: dict, s: _Setup, episode, log: _Log) -> None:
+    """Run `run_k` of the change of mind: a pilot without the change times it, then assisted and alone."""
+    start, pose, seen = where
+    # The first run keeps the scene's target and seed as they were before runs were counted.
+    extra = () if run_k == 0 else (str(run_k),)
+    first = target if run_k == 0 else truth.seat(str(np.random.default_rng(
+        episode_seed(s.seed, scene.name, "target", *extra)).choice(seen)))
+    second = neighbour(truth, first, [x for x in seen if x != first.id])
+    seed = episode_seed(s.seed, scene.name, CHANGE_KIND, *extra)
+    pilot = episode(scene, changing_user(s.change_spec, first, second, None), start=pose, seed=seed,
+                    assisted=True, intent=s.intent)
+    at_s = change_instant(pilot.belief_trace, first.id, pilot.duration_s, pilot.outcome)
+    if run_k == 0:
+        setup.update(second_seat=second.id, change_at_s=at_s, pilot=dict(outcome=pilot.outcome,
+                     duration_s=pilot.duration_s, wall_s=pilot.wall_s))
+    setup["changes"].append({"target_seat": first.id, "second_seat": second.id, "change_at_s": at_s, "seed": seed,
+                             "pilot": {"outcome": pilot.outcome, "duration_s": pilot.duration_s,
+                                       "wall_s": pilot.wall_s}})
+    _say(f"[intent] {scene.name:30s} pilot without the change: {pilot.outcome}, rest at {pilot.duration_s:.1f} s; "
+         f"change of mind {first.id} -> {second.id} at {at_s:.1f} s")
+    meta = {"scene": scene.name, "start": start, "seed": seed, "target_seat": first.id, "second_seat": second.id,
+            "change_planned_s": at_s}
+    for assisted in (True, False):
+        log.record(CHANGE_KIND, meta, episode(scene, changing_user(s.change_spec, first, second, at_s), start=pose,
+                                              seed=seed, assisted=assisted, intent=s.intent))
+
+
+def _document(args, s: _Setup, log: _Log, wall_s: float) -> dict:
+    kinds = [lv.name for lv in s.levels] + ([CHANGE_KIND] if any(r["kind"] == CHANGE_KIND for r in log.rows) else [])
+    change = {}
+    if s.change_spec is not None:
+        who = f"config/users/{CHANGE_USER}.yaml" if args.change_noise is None else f"the {args.change_noise} user"
+        change = {CHANGE_KIND: {"doc": who + ", retargeted; change halfway through the approach (see setups)",
+                                "spec": to_dict(s.change_spec)}}
+    return {"experiment": "intent", "seed": s.seed, "quick": args.quick, "change_runs": s.change_runs,
+            "belief_set": s.belief_set, "change_noise": args.change_noise,
+            "users": {**{lv.name: {"doc": lv.doc, "spec": to_dict(s.users[lv.name])} for lv in s.levels}, **change},
+            "follow_within_s": FOLLOW_WITHIN_S, "setups": log.setups,
+            **summarise_all(log.rows, kinds, FOLLOW_WITHIN_S),
+            "wall_s": wall_s, "episodes": log.rows, "files": []}
+
+
+def _write_files(out_dir: Path, log: _Log, doc: dict) -> list[str]:
+    # matplotlib is imported only when --out asks for the pictures.
+    from assist.draw.belief import draw_belief_examples, draw_intent_summary
+    rows = log.rows
+    with writing_into(out_dir):
+        write_csv(rows, out_dir / "episodes.csv", EPISODE_COLUMNS)
+        write_csv(log.beliefs, out_dir / "beliefs.csv", BELIEF_COLUMNS)
+    kinds = list(doc["summary"])
+    examples = [(f"{kind}: {rows[i]['scene']}, start {rows[i]['start']}, assisted, seed {rows[i]['seed']}", log.results[i],
+                 rows[i]["switched_at_s"] if rows[i]["switched_at_s"] is not None else rows[i]["change_planned_s"])
+                for kind, i in pick_examples(rows, kinds)]
+    written = [out_dir / "episodes.csv", out_dir / "beliefs.csv",
+               draw_belief_examples(examples, out_dir / "belief_examples.png"),
+               draw_intent_summary(doc, out_dir / "summary.png")]
+    files = [str(p) for p in written]
+    _say(f"[intent] wrote {', '.join(files)}")
+    return files
+
+
+def run(args) -> int:
+    s = _setup(args)  # every input checked before the simulator starts
+    # The simulator and the docking stack are imported when episodes run: pybullet prints a banner, and
+    # both would slow `dockassist --help`.
+    from assist.runner import run_shared_episode
+    from assist.stack import load_stack  # the docking stack: slow to import, not needed for --help
+    from sim.oracle import ground_truth  # pybullet, as above
+
     stack = load_stack()
+    episode = functools.partial(run_shared_episode, stack=stack)
     t0 = time.perf_counter()
-    rows, beliefs, setups, results = [], [], [], []
-
-    def record(kind, meta, result):
-        row = episode_row(len(rows), kind, meta, result)
-        rows.append(row)
-        beliefs.extend(belief_rows(row["episode"], result))
-        results.append(result)
-        _progress(kind, row)
-
-    for scene in scenes:
-        truth = ground_truth(scene, stack.chair)
-        start, pose, seen = choose_start(scene, truth, stack, episode_seed(args.seed, scene.name, "probe"))
-        setup = {"scene": scene.name, "start": start, "seen_seats": seen, "target_seat": None, "second_seat": None,
-                 "change_at_s": None}
-        setups.append(setup)
-        if not seen:
-            print(f"[intent] {scene.name}: no seat in view from any start; skipped", file=sys.stderr, flush=True)
-            continue
-        rng = np.random.default_rng(episode_seed(args.seed, scene.name, "target"))
-        target = truth.seat(str(rng.choice(seen)))
-        setup["target_seat"] = target.id
-        for lv in levels:
-            seed = episode_seed(args.seed, scene.name, lv.name)
-            meta = {"scene": scene.name, "start": start, "seed": seed, "target_seat": target.id, "second_seat": None,
-                    "change_planned_s": None}
-            for assisted in (True, False):
-                record(lv.name, meta, run_shared_episode(scene, aimed_at(users[lv.name], target), start=pose, seed=seed,
-                                                         assisted=assisted, stack=stack, intent=intent))
-        if change_spec is None or len(seen) < 2:
-            continue
-        setup["changes"] = []
-        for run_k in range(args.change_runs):
-            # The first run keeps the scene's target and seed as they were before runs were counted.
-            extra = () if run_k == 0 else (str(run_k),)
-            first = target if run_k == 0 else truth.seat(str(np.random.default_rng(
-                episode_seed(args.seed, scene.name, "target", *extra)).choice(seen)))
-            second = neighbour(truth, first, [s for s in seen if s != first.id])
-            seed = episode_seed(args.seed, scene.name, CHANGE_KIND, *extra)
-            pilot = run_shared_episode(scene, changing_user(change_spec, first, second, None), start=pose, seed=seed,
-                                       assisted=True, stack=stack, intent=intent)
-            at_s = change_instant(pilot.belief_trace, first.id, pilot.duration_s, pilot.outcome)
-            if run_k == 0:
-                setup.update(second_seat=second.id, change_at_s=at_s, pilot=dict(outcome=pilot.outcome,
-                             duration_s=pilot.duration_s, wall_s=pilot.wall_s))
-            setup["changes"].append({"target_seat": first.id, "second_seat": second.id, "change_at_s": at_s, "seed": seed,
-                                     "pilot": {"outcome": pilot.outcome, "duration_s": pilot.duration_s,
-                                               "wall_s": pilot.wall_s}})
-            print(f"[intent] {scene.name:30s} pilot without the change: {pilot.outcome}, rest at {pilot.duration_s:.1f} s; "
-                  f"change of mind {first.id} -> {second.id} at {at_s:.1f} s", file=sys.stderr, flush=True)
-            meta = {"scene": scene.name, "start": start, "seed": seed, "target_seat": first.id, "second_seat": second.id,
-                    "change_planned_s": at_s}
-            for assisted in (True, False):
-                record(CHANGE_KIND, meta, run_shared_episode(scene, changing_user(change_spec, first, second, at_s),
-                                                             start=pose, seed=seed, assisted=assisted, stack=stack,
-                                                             intent=intent))
-    if not rows:
+    log = _Log()
+    for scene in s.scenes:
+        _scene_episodes(scene, ground_truth(scene, stack.chair), s, episode, log)
+    if not log.rows:
         raise InputError("no episode ran: no scene showed a seat from any of its starts")
-    kinds = [lv.name for lv in levels] + ([CHANGE_KIND] if any(r["kind"] == CHANGE_KIND for r in rows) else [])
-    doc = {"experiment": "intent", "seed": args.seed, "quick": args.quick, "change_runs": args.change_runs,
-           "belief_set": belief_set, "change_noise": args.change_noise,
-           "users": {**{lv.name: {"doc": lv.doc, "spec": to_dict(users[lv.name])} for lv in levels},
-                     **({CHANGE_KIND: {"doc": (f"config/users/{CHANGE_USER}.yaml" if args.change_noise is None else
-                                               f"the {args.change_noise} user") + ", retargeted; change halfway "
-                                              "through the approach (see setups)", "spec": to_dict(change_spec)}}
-                        if change_spec is not None else {})},
-           "follow_within_s": FOLLOW_WITHIN_S, "setups": setups, **summarise_all(rows, kinds, FOLLOW_WITHIN_S),
-           "wall_s": time.perf_counter() - t0, "episodes": rows, "files": []}
-    if out_dir is not None:
-        from assist.draw.belief import draw_belief_examples, draw_intent_summary
-        try:
-            write_csv(rows, out_dir / "episodes.csv", EPISODE_COLUMNS)
-            write_csv(beliefs, out_dir / "beliefs.csv", BELIEF_COLUMNS)
-        except OSError as e:
-            raise InputError(f"--out {out_dir}: cannot write ({e.strerror or e})") from None
-        examples = [(f"{kind}: {rows[i]['scene']}, start {rows[i]['start']}, assisted, seed {rows[i]['seed']}", results[i],
-                     rows[i]["switched_at_s"] if rows[i]["switched_at_s"] is not None else rows[i]["change_planned_s"])
-                    for kind, i in pick_examples(rows, kinds)]
-        written = [out_dir / "episodes.csv", out_dir / "beliefs.csv",
-                   draw_belief_examples(examples, out_dir / "belief_examples.png"),
-                   draw_intent_summary(doc, out_dir / "summary.png")]
-        doc["files"] = [str(p) for p in written]
-        print(f"[intent] wrote {', '.join(doc['files'])}", file=sys.stderr, flush=True)
-    print_report(doc, sys.stderr if args.json else sys.stdout)
-    if args.json:
-        emit_json(doc)
+    doc = _document(args, s, log, time.perf_counter() - t0)
+    if s.out_dir is not None:
+        doc["files"] = _write_files(s.out_dir, log, doc)
+    report(doc, args.json, print_report)
     return 0

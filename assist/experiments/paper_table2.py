@@ -17,11 +17,16 @@ import math
 import sys
 import time
 from collections import Counter
-from pathlib import Path
 
-import numpy as np
-
-from common.errors import InputError
+from assist.experiments._args import add_frame_runs
+from assist.experiments._table2_report import (PAPER_TABLE2, paper_summary, precision_recall, print_summary,
+                                               print_table, write_chart)
+from assist.experiments._tables import stats
+from assist.outputs import optional_folder, report, write_csv, writing_into
+from common.config import load_stage
+from common.robot import CameraConfig, WheelchairConfig
+from perception.config import load_perception_config
+from sim.scene import load_scene
 
 METHODS = ("vertical_histogram", "ransac")
 # Clear floor space of the true positives (assist.evaluation.scoring.floor_agreement), beside the headline counts.
@@ -33,11 +38,9 @@ _EXAMPLES_PER_REASON = 3
 
 
 def register(sub):
-    from assist.experiments._table2_report import PAPER_TABLE2
     p = sub.add_parser("paper-table2", help="the paper's Table II (safe docking locations at offset angles), scored",
                        description=__doc__.split("\n\n")[0])
-    p.add_argument("--runs", type=int, default=10, help="noisy frames per (configuration, view) (default 10, as the paper)")
-    p.add_argument("--seed", type=int, default=0, help="base seed: run k uses seed + k (default 0)")
+    add_frame_runs(p, "noisy frames per (configuration, view) (default 10, as the paper)")
     p.add_argument("--method", choices=[*METHODS, "both"], default="both",
                    help="surface method of perception (default both: vertical_histogram, and ransac as in the paper)")
     p.add_argument("--scenes", nargs="+", metavar="NAME", choices=[r.scene for r in PAPER_TABLE2],
@@ -48,38 +51,11 @@ def register(sub):
     p.set_defaults(func=run)
 
 
-def frame_row(scene, view, run, seed, method, judged, free, diag, pcfg) -> dict:
-    from assist.evaluation.scoring import floor_agreement
-    s, res, f = judged.score, judged.result, free.score
-    out_of_view = sum(1 for m in diag["missed_seats"] if m["edge_in_view"] < pcfg.min_edge_support)
-    floor = floor_agreement(res.candidates, s.labels)
-    return {"scene": scene, "view": view, "run": run, "seed": seed, "method": method,
-            "seats": s.seats, "safe": s.safe_locations, "tp": s.tp, "tn": s.tn, "fp": s.fp, "fn": s.fn,
-            "duplicates": s.duplicates, "unobserved_seats": s.unobserved_seats,
-            "unobserved_detections": s.unobserved_detections, "detections": len(res.candidates),
-            "structures": len(res.structures), "shapes": ";".join(st.shape for st in res.structures),
-            "perceive_ms": round(1000.0 * judged.perceive_s, 2),
-            "fp_reasons": ";".join(f["reason"] for f in diag["false_positives"]),
-            "fn_reasons": ";".join(m["reason"] for m in diag["missed_seats"]),
-            "fn_edge_out_of_view": out_of_view,
-            "free_tp": f.tp, "free_tn": f.tn, "free_fp": f.fp, "free_fn": f.fn,
-            **{f"floor_{k}": v for k, v in floor.items()},
-            "refusals": ";".join(res.refusal_codes),
-            "locations": locations_text(res.candidates, s.labels)}
-
-
-def locations_text(candidates, labels) -> str:
-    """Every detected location as "x_m y_m yaw_deg verdict" (millimetres, tenths of a degree), ";"-separated."""
-    return ";".join(f"{c.location.x_m:.3f} {c.location.y_m:.3f} {math.degrees(c.location.yaw_rad):.1f} {l.verdict}"
-                    for c, l in zip(candidates, labels))
-
-
 def _category(reason: str) -> str:
     return "blocked" if reason.startswith("blocked by") else reason
 
 
 def _summarise(method, frames, details, min_support: float) -> dict:
-    from assist.experiments._table2_report import PAPER_TABLE2, precision_recall
     mine = [f for f in frames if f["method"] == method]
     rows = []
     for paper in PAPER_TABLE2:
@@ -105,7 +81,6 @@ def _summarise(method, frames, details, min_support: float) -> dict:
             summary[g]["only_free"] = precision_recall(tot["free_tp"], tot["free_fp"], tot["free_fn"])
             seen = tot["tp"] + tot["fn"] - tot["fn_edge_out_of_view"]
             summary[g]["recall_edge_in_view"] = tot["tp"] / seen if seen else None
-    ms = np.array([f["perceive_ms"] for f in mine])
     det = [d for d in details if d["method"] == method]
     fp_reasons = Counter(fp["reason"] for d in det for fp in d["false_positives"])
     fn_reasons = Counter(f"{m['reason']} [edge {'in' if m['edge_in_view'] >= min_support else 'out of'} view]"
@@ -127,9 +102,7 @@ def _summarise(method, frames, details, min_support: float) -> dict:
             if len(ex) < _EXAMPLES_PER_REASON:
                 ex.append({**where, **m, "detections": d["detections"]})
     return {"rows": rows, "summary": summary,
-            "perceive_ms": {"median": float(np.median(ms)) if ms.size else None,
-                            "p95": float(np.percentile(ms, 95)) if ms.size else None,
-                            "max": float(ms.max()) if ms.size else None},
+            "perceive_ms": stats([f["perceive_ms"] for f in mine], "median", "p95", "max", count=False),
             "fp_reasons": dict(fp_reasons.most_common()),
             "fp_categories": dict(Counter(_category(r) for r in fp_reasons.elements()).most_common()),
             "fn_reasons": dict(fn_reasons.most_common()),
@@ -138,38 +111,27 @@ def _summarise(method, frames, details, min_support: float) -> dict:
             "examples": examples}
 
 
-def output_dir(out: str | None) -> Path | None:
-    """The `--out` directory, created; an InputError naming it when it cannot be."""
-    if not out:
-        return None
-    try:
-        Path(out).mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise InputError(f"--out {out}: cannot create the directory ({e.strerror or e})") from None
-    return Path(out)
+def _detail(paper, name: str, k: int, m: str, judged, diag: dict) -> dict:
+    """What `_summarise` reads of one frame besides its row: the diagnosis, each detection and its verdict."""
+    cands, labels = judged.result.candidates, judged.score.labels
+    return {"scene": paper.scene, "view": name, "run": k, "method": m, **diag,
+            "detections": [{"x_m": c.location.x_m, "y_m": c.location.y_m, "yaw_deg": math.degrees(c.location.yaw_rad),
+                            "status": c.status, "verdict": l.verdict, "reason": l.reason} for c, l in zip(cands, labels)],
+            "verdicts": [(cands[l.index].status, cands[l.index].method, l.verdict) for l in labels]}
 
 
 def run(args) -> int:
-    from assist.cli import emit_json
-    from assist.experiments._table2_report import (PAPER_TABLE2, paper_summary, print_summary, print_table,
-                                                   write_chart, write_csv)
-    from assist.evaluation.perceive_scene import diagnosis, frame_rngs, judge, noise_key, rescore, scene_view
-    from common.config import load_stage
-    from common.robot import CameraConfig, WheelchairConfig
-    from perception.config import load_perception_config
-    from sim.oracle import ground_truth
-    from sim.scene import load_scene
-    from sim.world import World
+    # The simulator is imported when frames are rendered: pybullet prints a banner and would slow --help.
+    from assist.experiments._frames import frame_row, judged_frames
+    from sim.oracle import ground_truth  # pybullet, as above
 
-    if args.runs < 1:
-        raise InputError(f"--runs must be at least 1, got {args.runs}")
     methods = METHODS if args.method == "both" else (args.method,)
     base_cfg = load_perception_config(args.config)
     configs = {m: dataclasses.replace(base_cfg, surface_method=m) for m in methods}
     chair = load_stage(WheelchairConfig, "wheelchair")
     camera = load_stage(CameraConfig, "camera")
     wanted = set(args.scenes or [r.scene for r in PAPER_TABLE2])
-    out_dir = output_dir(args.out)
+    out_dir = optional_folder(args.out)
 
     t0 = time.perf_counter()
     frames, details = [], []
@@ -177,30 +139,15 @@ def run(args) -> int:
         scene = load_scene(paper.scene)
         truth = ground_truth(scene, chair)
         for name in paper.views:
-            pose = scene.viewpoint(name).pose  # ConfigError naming the scene file when the view is missing
-            with World(scene, chair, camera, start=pose) as world:
-                view = scene_view(world, scene, name, pose, truth, camera)
-                for k in range(args.runs):
-                    key = noise_key(args.seed, k, scene.name, name)
-                    frame = world.render(frame_rngs(*key)[0]) if camera.noise else view.ideal
-                    for m in methods:
-                        judged = judge(frame, view, configs[m], chair, frame_rngs(*key)[1])
-                        free = rescore(judged.result, view, judged.perceive_s, only_free=True)
-                        diag = diagnosis(judged, view, configs[m])
-                        row = frame_row(paper.scene, name, k, key[0], m, judged, free, diag, base_cfg)
-                        frames.append(row)
-                        details.append({"scene": paper.scene, "view": name, "run": k, "method": m, **diag,
-                                        "detections": [{"x_m": c.location.x_m, "y_m": c.location.y_m,
-                                                        "yaw_deg": math.degrees(c.location.yaw_rad), "status": c.status,
-                                                        "verdict": l.verdict, "reason": l.reason}
-                                                       for c, l in zip(judged.result.candidates, judged.score.labels)],
-                                        "verdicts": [(judged.result.candidates[l.index].status,
-                                                      judged.result.candidates[l.index].method, l.verdict)
-                                                     for l in judged.score.labels]})
-                        print(f"[paper-table2] {paper.scene:32s} view {name:>3s} run {k:2d} {m:18s} safe {row['safe']} "
-                              f"TP {row['tp']} TN {row['tn']} FP {row['fp']} FN {row['fn']} dup {row['duplicates']} "
-                              f"{row['perceive_ms']:.0f} ms" + (f"  FP: {row['fp_reasons']}" if row["fp"] else ""),
-                              file=sys.stderr, flush=True)
+            for k, key, m, judged, free, diag in judged_frames(scene, name, truth, args.runs, args.seed, configs,
+                                                               chair, camera):
+                row = frame_row(paper.scene, name, k, key[0], m, judged, free, diag, base_cfg)
+                frames.append(row)
+                details.append(_detail(paper, name, k, m, judged, diag))
+                print(f"[paper-table2] {paper.scene:32s} view {name:>3s} run {k:2d} {m:18s} safe {row['safe']} "
+                      f"TP {row['tp']} TN {row['tn']} FP {row['fp']} FN {row['fn']} dup {row['duplicates']} "
+                      f"{row['perceive_ms']:.0f} ms" + (f"  FP: {row['fp_reasons']}" if row["fp"] else ""),
+                      file=sys.stderr, flush=True)
     doc = {"experiment": "paper-table2", "runs": args.runs, "seed": args.seed, "methods": list(methods),
            "scoring": "assist.evaluation.scoring (docs/architecture.md, Perception: what is reported, and how it is scored): TP "
                       "within 0.10 m of a true edge, heading within 10 deg, box free; unobserved seats and detections "
@@ -211,16 +158,15 @@ def run(args) -> int:
            "results": {m: _summarise(m, frames, details, base_cfg.min_edge_support) for m in methods},
            "wall_s": time.perf_counter() - t0, "frames": frames}
     if out_dir is not None:
-        try:
+        with writing_into(out_dir):
             write_csv(frames, out_dir / "frames.csv")
             write_chart(doc, out_dir / "summary.png")
-        except OSError as e:
-            raise InputError(f"--out {out_dir}: cannot write ({e.strerror or e})") from None
         print(f"[paper-table2] wrote {out_dir / 'frames.csv'} and {out_dir / 'summary.png'}", file=sys.stderr)
-    report = sys.stderr if args.json else sys.stdout
-    for m in methods:
-        print_table(m, doc["results"][m]["rows"], args.runs, report)
-    print_summary(doc, report)
-    if args.json:
-        emit_json(doc)
+    report(doc, args.json, _print)
     return 0
+
+
+def _print(doc: dict, out) -> None:
+    for m in doc["methods"]:
+        print_table(m, doc["results"][m]["rows"], doc["runs"], out)
+    print_summary(doc, out)

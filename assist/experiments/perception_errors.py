@@ -10,40 +10,52 @@ import dataclasses
 import sys
 import time
 
-import numpy as np
+from assist.experiments._args import numbers_arg, seed_arg
+from assist.docking.perturb import LocationError
+from assist.experiments._tables import stats
+from assist.outputs import emit_json
+from sim.scene import load_scene
 
-from common.errors import InputError
-
-
-def _floats(text: str, what: str) -> list[float]:
-    try:
-        out = [float(v) for v in text.split(",") if v.strip()]
-    except ValueError:
-        raise InputError(f"{what} {text!r}: expected comma-separated numbers, e.g. 0,0.05,0.1") from None
-    if not out or not all(np.isfinite(out)):
-        raise InputError(f"{what} {text!r}: expected finite numbers")
-    return out
+# Biases past these move a location off any table edge or turn it across it: nothing left to measure.
+LATERAL_MAX_M = 1.0
+HEADING_MAX_DEG = 90.0
 
 
 def register(sub):
     p = sub.add_parser("perception-errors", help="docking success against injected errors of the perceived location",
                        description=__doc__)
     p.add_argument("--scenes", nargs="*", default=["table_4_chairs", "desk", "workbench", "round_table_3_chairs"])
-    p.add_argument("--lateral-m", default="0,0.05,0.10,0.15", help="biases along the edge (m), comma-separated")
-    p.add_argument("--heading-deg", default="0,3,6", help="heading biases (deg), comma-separated")
+    p.add_argument("--lateral-m", type=numbers_arg("--lateral-m", -LATERAL_MAX_M, LATERAL_MAX_M, "metres along the edge"),
+                   default="0,0.05,0.10,0.15", help="biases along the edge (m), comma-separated")
+    p.add_argument("--heading-deg", type=numbers_arg("--heading-deg", -HEADING_MAX_DEG, HEADING_MAX_DEG, "degrees"),
+                   default="0,3,6", help="heading biases (deg), comma-separated")
     p.add_argument("--perception", choices=["oracle", "perceived"], default="oracle")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=seed_arg(), default=0)
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=run)
 
 
+def _cell(rows: list[dict], lat: float, head: float) -> list[dict]:
+    return [r for r in rows if r["lateral_bias_m"] == lat and r["heading_bias_deg"] == head]
+
+
+def _table_row(sel: list[dict], lat: float, head: float) -> dict:
+    clear = stats([r["min_clearance_m"] for r in sel], "median", count=False)["median"]
+    return {"lateral_bias_m": lat, "heading_bias_deg": head, "episodes": len(sel),
+            "docked": sum(r["outcome"] == "docked" for r in sel),
+            "with_collision": sum(r["collision"] for r in sel),
+            "docked_clean": sum(r["outcome"] == "docked" and not r["collision"] for r in sel),
+            "box_outside_free_space": sum((r["outside_free_m"] or 0) > 0.01 for r in sel),
+            "min_clearance_median_m": clear}
+
+
 def run(args) -> int:
-    from assist.cli import emit_json
-    from assist.docking.perturb import LocationError
+    # The simulator and the docking stack are imported when episodes run: pybullet prints a banner, and
+    # both would slow `dockassist --help`.
     from assist.runner import run_episode
-    from assist.stack import load_stack
-    from sim.scene import load_scene
-    lats, heads = _floats(args.lateral_m, "--lateral-m"), _floats(args.heading_deg, "--heading-deg")
+    from assist.stack import load_stack  # the docking stack: slow to import, not needed for --help
+
+    lats, heads = args.lateral_m, args.heading_deg
     scenes = [load_scene(n) for n in args.scenes]
     base = load_stack()
     rows, t0 = [], time.perf_counter()
@@ -58,21 +70,11 @@ def run(args) -> int:
                                  "outcome": r.outcome, "collision": bool(r.collisions),
                                  "outside_free_m": r.outside_free_m, "min_clearance_m": r.min_clearance_m,
                                  "heading_error_deg": r.heading_error_deg})
-            sel = [r for r in rows if r["lateral_bias_m"] == lat and r["heading_bias_deg"] == head]
+            sel = _cell(rows, lat, head)
             print(f"[perception-errors] lateral {lat:+.3f} m heading {head:+.1f} deg: docked "
                   f"{sum(r['outcome'] == 'docked' for r in sel)}/{len(sel)}, collisions {sum(r['collision'] for r in sel)}",
                   file=sys.stderr, flush=True)
-    table = []
-    for lat in lats:
-        for head in heads:
-            sel = [r for r in rows if r["lateral_bias_m"] == lat and r["heading_bias_deg"] == head]
-            clear = [r["min_clearance_m"] for r in sel if r["min_clearance_m"] is not None]
-            table.append({"lateral_bias_m": lat, "heading_bias_deg": head, "episodes": len(sel),
-                          "docked": sum(r["outcome"] == "docked" for r in sel),
-                          "with_collision": sum(r["collision"] for r in sel),
-                          "docked_clean": sum(r["outcome"] == "docked" and not r["collision"] for r in sel),
-                          "box_outside_free_space": sum((r["outside_free_m"] or 0) > 0.01 for r in sel),
-                          "min_clearance_median_m": float(np.median(clear)) if clear else None})
+    table = [_table_row(_cell(rows, lat, head), lat, head) for lat in lats for head in heads]
     doc = {"perception": args.perception, "scenes": args.scenes, "table": table, "episodes": rows,
            "wall_s": time.perf_counter() - t0}
     if args.json:

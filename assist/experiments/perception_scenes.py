@@ -14,19 +14,22 @@ import sys
 import time
 from collections import Counter
 
-import numpy as np
-
-from common.errors import InputError
+from assist.experiments._args import add_frame_runs
+from assist.experiments._table2_report import precision_recall, print_counts
+from assist.experiments._tables import stats
+from assist.outputs import optional_folder, report, write_csv, writing_into
+from common.config import load_stage
+from common.robot import CameraConfig, WheelchairConfig
+from perception.config import load_perception_config
+from sim.scene import load_scene, shipped_scenes
 
 _SUMMED = ("seats", "tp", "fp", "fn", "tn", "duplicates", "unobserved_seats", "unobserved_detections")
 
 
 def register(sub):
-    from sim.scene import shipped_scenes
     p = sub.add_parser("perception-scenes", help="perception scored on every shipped scene and viewpoint",
                        description=__doc__.split("\n\n")[0])
-    p.add_argument("--runs", type=int, default=10, help="noisy frames per (scene, viewpoint) (default 10)")
-    p.add_argument("--seed", type=int, default=0, help="base seed: run k uses seed + k (default 0)")
+    add_frame_runs(p, "noisy frames per (scene, viewpoint) (default 10)")
     p.add_argument("--scenes", nargs="+", metavar="NAME", choices=shipped_scenes(),
                    help="only these shipped scenes (default all)")
     p.add_argument("--config", metavar="YAML", default=None, help="perception settings (default config/perception.yaml)")
@@ -35,80 +38,61 @@ def register(sub):
     p.set_defaults(func=run)
 
 
-def _views(scene) -> list[str]:
-    return [v.name for v in scene.viewpoints]
+def _judge_scenes(args, pcfg, chair, camera) -> tuple[list[dict], Counter, Counter]:
+    """(a row per frame, false-positive reasons, false-negative reasons) of every scene and viewpoint."""
+    # The simulator is imported when frames are rendered: pybullet prints a banner and would slow --help.
+    from assist.experiments._frames import frame_row, judged_frames
+    from sim.oracle import ground_truth  # pybullet, as above
 
-
-def run(args) -> int:
-    from assist.cli import emit_json
-    from assist.experiments._table2_report import precision_recall, write_csv
-    from assist.experiments.paper_table2 import frame_row, output_dir
-    from assist.evaluation.perceive_scene import diagnosis, frame_rngs, judge, noise_key, rescore, scene_view
-    from common.config import load_stage
-    from common.robot import CameraConfig, WheelchairConfig
-    from perception.config import load_perception_config
-    from sim.oracle import ground_truth
-    from sim.scene import load_scene, shipped_scenes
-    from sim.world import World
-
-    if args.runs < 1:
-        raise InputError(f"--runs must be at least 1, got {args.runs}")
-    pcfg = load_perception_config(args.config)
-    chair = load_stage(WheelchairConfig, "wheelchair")
-    camera = load_stage(CameraConfig, "camera")
-    out_dir = output_dir(args.out)
-
-    t0 = time.perf_counter()
     frames, fp_reasons, fn_reasons = [], Counter(), Counter()
     for name in args.scenes or shipped_scenes():
         scene = load_scene(name)
         truth = ground_truth(scene, chair)
-        views = _views(scene)
+        views = [v.name for v in scene.viewpoints]
         if not views:
             print(f"[perception-scenes] {name}: no viewpoints, skipped", file=sys.stderr)
         for v in views:
-            pose = scene.viewpoint(v).pose
-            with World(scene, chair, camera, start=pose) as world:
-                view = scene_view(world, scene, v, pose, truth, camera)
-                for k in range(args.runs):
-                    key = noise_key(args.seed, k, scene.name, v)
-                    frame = world.render(frame_rngs(*key)[0]) if camera.noise else view.ideal
-                    judged = judge(frame, view, pcfg, chair, frame_rngs(*key)[1])
-                    free = rescore(judged.result, view, judged.perceive_s, only_free=True)
-                    diag = diagnosis(judged, view, pcfg)
-                    row = frame_row(name, v, k, key[0], pcfg.surface_method, judged, free, diag, pcfg)
-                    frames.append(row)
-                    fp_reasons.update(f"{name} {v}: {f['reason']}" for f in diag["false_positives"])
-                    fn_reasons.update(f"{name} {v}: {m['reason']}" for m in diag["missed_seats"])
-                    print(f"[perception-scenes] {name:32s} view {v:>6s} run {k:2d} seats {row['seats']} TP {row['tp']} "
-                          f"FP {row['fp']} FN {row['fn']} dup {row['duplicates']} {row['perceive_ms']:.0f} ms",
-                          file=sys.stderr, flush=True)
+            for k, key, method, judged, free, diag in judged_frames(scene, v, truth, args.runs, args.seed,
+                                                                    {pcfg.surface_method: pcfg}, chair, camera):
+                row = frame_row(name, v, k, key[0], method, judged, free, diag, pcfg)
+                frames.append(row)
+                fp_reasons.update(f"{name} {v}: {f['reason']}" for f in diag["false_positives"])
+                fn_reasons.update(f"{name} {v}: {m['reason']}" for m in diag["missed_seats"])
+                print(f"[perception-scenes] {name:32s} view {v:>6s} run {k:2d} seats {row['seats']} TP {row['tp']} "
+                      f"FP {row['fp']} FN {row['fn']} dup {row['duplicates']} {row['perceive_ms']:.0f} ms",
+                      file=sys.stderr, flush=True)
+    return frames, fp_reasons, fn_reasons
+
+
+def run(args) -> int:
+    pcfg = load_perception_config(args.config)
+    chair = load_stage(WheelchairConfig, "wheelchair")
+    camera = load_stage(CameraConfig, "camera")
+    out_dir = optional_folder(args.out)
+
+    t0 = time.perf_counter()
+    frames, fp_reasons, fn_reasons = _judge_scenes(args, pcfg, chair, camera)
     rows = []
     for key in dict.fromkeys((f["scene"], f["view"]) for f in frames):
         fs = [f for f in frames if (f["scene"], f["view"]) == key]
         rows.append({"scene": key[0], "view": key[1], "runs": len(fs), **{c: sum(f[c] for f in fs) for c in _SUMMED}})
     tot = {c: sum(r[c] for r in rows) for c in _SUMMED}
-    ms = np.array([f["perceive_ms"] for f in frames])
     doc = {"experiment": "perception-scenes", "runs": args.runs, "seed": args.seed,
            "config": args.config or "config/perception.yaml", "frames_total": len(frames),
            "rows": rows, "total": {**tot, **precision_recall(tot["tp"], tot["fp"], tot["fn"])},
-           "perceive_ms_median": float(np.median(ms)) if ms.size else None,
+           "perceive_ms_median": stats([f["perceive_ms"] for f in frames], "median", count=False)["median"],
            "fp_reasons": dict(fp_reasons.most_common()), "fn_reasons": dict(fn_reasons.most_common()),
            "wall_s": time.perf_counter() - t0, "frames": frames}
     if out_dir is not None:
-        try:
+        with writing_into(out_dir):
             write_csv(frames, out_dir / "frames.csv")
-        except OSError as e:
-            raise InputError(f"--out {out_dir}: cannot write ({e.strerror or e})") from None
         print(f"[perception-scenes] wrote {out_dir / 'frames.csv'}", file=sys.stderr)
-    _print(doc, sys.stderr if args.json else sys.stdout)
-    if args.json:
-        emit_json(doc)
+    report(doc, args.json, _print)
     return 0
 
 
 def _print(doc: dict, f) -> None:
-    cols = ("seats", "tp", "fp", "fn", "tn", "duplicates", "unobserved_seats", "unobserved_detections")
+    cols = _SUMMED
     heads = ("seats", "TP", "FP", "FN", "TN", "dup", "unobs seats", "unobs dets")
     print(f"Perception on every shipped scene and viewpoint: {doc['runs']} noisy frame(s) each, "
           f"{doc['frames_total']} frames, settings {doc['config']}", file=f)
@@ -124,6 +108,4 @@ def _print(doc: dict, f) -> None:
           f"perceive median {doc['perceive_ms_median']:.0f} ms", file=f)
     for title, reasons in (("false positives", doc["fp_reasons"]), ("false negatives", doc["fn_reasons"])):
         if reasons:
-            print(f"{title} by scene, view and reason:", file=f)
-            for reason, n in reasons.items():
-                print(f"  {n:5d}  {reason}", file=f)
+            print_counts(f"{title} by scene, view and reason:", reasons, f)

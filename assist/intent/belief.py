@@ -226,21 +226,13 @@ class Belief:
         committed, serial, challenger, since = self.committed, self.commit_serial, self.challenger, self.challenger_since_s
         uninformed = self.uninformed_since_s
         if committed is None:
-            if p1 >= cfg.commit_prob and p1 - p2 >= cfg.commit_margin:
-                if challenger != top:
-                    challenger, since = top, t
-                if t - since >= cfg.commit_dwell_s - 1e-9:
-                    committed, serial, challenger, since = top, serial + 1, None, None
-            else:
-                challenger, since = None, None
+            leads = p1 >= cfg.commit_prob and p1 - p2 >= cfg.commit_margin
+            committed, serial, challenger, since = _dwell(leads, top, t, cfg.commit_dwell_s, committed, serial,
+                                                          challenger, since)
         else:
-            if top != committed and p1 >= cfg.commit_prob and p1 - float(p[committed]) >= cfg.switch_margin:
-                if challenger != top:
-                    challenger, since = top, t
-                if t - since >= cfg.switch_dwell_s - 1e-9:
-                    committed, serial, challenger, since = top, serial + 1, None, None
-            else:
-                challenger, since = None, None
+            leads = top != committed and p1 >= cfg.commit_prob and p1 - float(p[committed]) >= cfg.switch_margin
+            committed, serial, challenger, since = _dwell(leads, top, t, cfg.switch_dwell_s, committed, serial,
+                                                          challenger, since)
             if p.size > 1 and float(np.abs(p - self.prior).max()) < cfg.release_margin:
                 uninformed = t if uninformed is None else uninformed
                 if t - uninformed >= cfg.release_dwell_s - 1e-9:
@@ -308,3 +300,17 @@ def initial_belief(candidates: Sequence[DockingTarget], config: IntentConfig | N
     model = IntentModel(config or IntentConfig(), joystick or JoystickConfig(), cost_to_go)
     targets = model.targets_of(candidates)
     return _empty(model, targets, 0.0)._commitment()
+
+
+def _dwell(leads: bool, top: int, t_s: float, dwell_s: float, committed, serial: int, challenger, since):
+    """One step of a challenger's dwell: while `top` leads it is the challenger (timed from when it
+    first led), and after `dwell_s` of leading it becomes the commitment; when it stops leading the
+    dwell is reset. Returns (committed, serial, challenger, since)."""
+    if not leads:
+        return committed, serial, None, None
+    if challenger != top:
+        challenger, since = top, t_s
+    if t_s - since >= dwell_s - 1e-9:
+        return top, serial + 1, None, None
+    return committed, serial, challenger, since
+

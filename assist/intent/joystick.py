@@ -91,10 +91,6 @@ class JoystickConfig:
     max_turn_radps: float = param(1.00, gt=0.0, le=4.0, doc="yaw rate at full sideways deflection")
     rate_hz: float = param(50.0, gt=0.0, le=1000.0, doc="sampling rate of the input device")
 
-    @property
-    def period_s(self) -> float:
-        return 1.0 / self.rate_hz
-
 
 def apply_dead_zone(forward: float, turn: float, dead_zone: float) -> tuple[float, float]:
     """Scaled radial dead zone: inside `dead_zone` the stick reads (0, 0); outside, the deflection

@@ -47,7 +47,8 @@ def test_oracle_seat_index_and_viewpoint_start(scene_file, capsys):
 
 @pytest.mark.parametrize("args, message", [
     (["--to", "1,2"], "expected x,y,yaw"),
-    (["--to", "99"], "seats"),
+    (["--to", "99"], "has 2 seat(s) (indices 0..1)"),
+    (["--to", "-1"], "expected a seat index"),
     (["--to", DOCK, "--from", "0,0,0", "--view", "side"], "not both"),
     (["--to", DOCK, "--view", "nowhere"], "no viewpoint"),
     (["--to", "0.0,0.0,90"], "in collision"),                     # dock pose in the middle of the table

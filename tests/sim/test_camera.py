@@ -13,8 +13,8 @@ from hypothesis import strategies as st
 
 from common.errors import InputError
 from common.geometry import Pose2D
-from sim.camera import (DepthFrame, backproject, camera_pose_world, depth_buffer_to_m, mount_transform,
-                        optical_from_link, view_matrix)
+from common.camera_mount import camera_pose_world, mount_transform, optical_from_link
+from sim.camera import DepthFrame, backproject, depth_buffer_to_m, view_matrix
 from sim.world import World
 
 finite = dict(allow_nan=False, allow_infinity=False)

@@ -13,7 +13,7 @@ from PIL import Image
 
 from assist.cli import main
 from assist.commands.episode import aim_user
-from assist.users.scripted import SteeringUserSpec, load_user
+from assist.users.specs import SteeringUserSpec, load_user
 from common.errors import InputError
 from sim.oracle import ground_truth
 from sim.scene import load_scene

@@ -80,7 +80,7 @@ def test_list_names_every_shipped_scene(capsys):
     (["desk", "--view", "90", "--json"], "config/scenes/desk.yaml: viewpoints: no viewpoint named '90'"),
     (["no_such_scene", "--json"], "no_such_scene: no such scene"),
     (["desk"], "nothing to do: give --png FILE"),
-    (["desk", "--png", "desk.jpg"], "name the file *.png"),
+    (["desk", "--png", "desk.jpg"], "name it *.png"),
     ([], "give a scene name or path"),
 ])
 def test_user_errors_are_one_line_with_status_2(capsys, argv, pattern):

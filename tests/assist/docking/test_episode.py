@@ -118,7 +118,7 @@ def test_episodes_dock_within_3cm_and_2deg_of_the_true_seat(scene_name, view, mo
 def test_driving_round_a_table_to_its_far_seat_sees_no_phantom_obstacles():
     """A long drive merges ~40 frames, many of the floor 3-4 m away, where the chair's pitching on its
     casters used to lift the floor's noise over the floor clearance: the chair stopped for obstacles
-    that were not there (5 of 6 seeds before the frames were levelled, assist/docking/sensing.py map_points)."""
+    that were not there (5 of 6 seeds before the frames were levelled, assist/docking/map_update.py map_points)."""
     scene = load_scene("round_table_legs")
     far = next(s for s in ground_truth(scene, CHAIR).seats if s.id == "round.round.1")   # behind the table
     r = run_episode(scene, view="0", seed=5, stack=STACK, perception="perceived", target=far.location)

@@ -1,4 +1,4 @@
-"""Obstacle evidence for the planner's map (assist/docking/sensing.py): levelling each frame on the floor it
+"""Obstacle evidence for the planner's map (assist/docking/map_update.py; the edge segments, assist/docking/sensing.py): levelling each frame on the floor it
 sees and dropping the floor's own noise, on synthetic clouds with known geometry."""
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from assist.docking.sensing import floor_noise_height_m, level_on_floor, map_points
+from assist.docking.map_update import floor_noise_height_m, level_on_floor, map_points
 from assist.stack import load_stack
 
 STACK = load_stack()

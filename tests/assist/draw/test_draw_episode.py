@@ -11,10 +11,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from PIL import Image
 
-from assist.draw.episode import draw_episode, write_episode_gif
+from assist.draw.episode import draw_episode
 from assist.draw.episode_track import footprint_indices, phase_runs, planned_world, signed_speeds
 from assist.docking.driver import Track
-from assist.draw.episode_gif import frame_times
+from assist.draw.episode_gif import frame_times, write_episode_gif
 from assist.evaluation.episode_metrics import EpisodeResult, SeenLocation
 from common.config import from_dict, load_stage
 from common.errors import InputError
@@ -54,7 +54,7 @@ def straight_track(speed_mps=0.5, n=41, dt_s=0.1, reverse_after=None, phases=Non
 
 def result_of(track: Track, outcome="docked", **kw) -> EpisodeResult:
     base = dict(outcome=outcome, reason=outcome, success=outcome == "docked", chosen="s0.0",
-                chosen_location_world=Pose2D(2.6, 0.0, 0.0), seat=None, intended=None, lateral_error_m=None,
+                chosen_location_world=Pose2D(2.6, 0.0, 0.0), seat=None, lateral_error_m=None,
                 longitudinal_error_m=None, heading_error_deg=None, min_clearance_m=0.1,
                 duration_s=track.t_s[-1] if track.t_s else 0.0,
                 log=((0.0, "perceive", ""), (0.0, "drive", "2 m"), (track.t_s[-1] if track.t_s else 0.0, outcome, "")),

@@ -94,7 +94,7 @@ def test_same_seed_same_answer_and_text_report(capsys):
     (["--scene", "desk", "--camera-height", "1.2", "--camera-pitch-deg", "20"], "go with --cloud"),
     (["--scene", "desk", "--view", "nowhere"], "nowhere"),
     (["--scene", "no_such_scene"], "no_such_scene"),
-    (["--scene", "desk", "--png", "figure.jpg"], "name the file *.png"),
+    (["--scene", "desk", "--png", "figure.jpg"], "name it *.png"),
 ])
 def test_user_errors_are_one_line_and_exit_2(capsys, args, message):
     code, out, err = run_cli(capsys, *args)

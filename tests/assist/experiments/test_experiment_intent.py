@@ -23,7 +23,7 @@ from assist.experiments._intent_report import (BELIEF_COLUMNS, EPISODE_COLUMNS, 
                                                summarise_all, summarise_change)
 from assist.experiments.intent import (CHANGE_AFTER_COMMIT_S, LEVELS, belief_rows, change_follow, change_instant,
                                        episode_seed, level_user, neighbour, seen_seats)
-from assist.users.scripted import SteeringUserSpec, load_user
+from assist.users.specs import SteeringUserSpec, load_user
 from sim.oracle import ground_truth
 from sim.scene import load_scene
 
@@ -258,7 +258,7 @@ def test_set_replaces_only_the_named_belief_fields():
 
 def test_change_noise_gives_the_change_of_mind_user_a_levels_steering():
     from assist.experiments.intent import CHANGE_USER, change_user, level_user
-    from assist.users.scripted import load_user
+    from assist.users.specs import load_user
     assert change_user(None) == load_user(CHANGE_USER)
     moderate = change_user("moderate")
     assert moderate == level_user(next(lv for lv in LEVELS if lv.name == "moderate"))

@@ -16,7 +16,8 @@ from hypothesis import strategies as st
 
 from assist.cli import main
 from assist.experiments import _sweep_layouts as lay
-from assist.experiments.intent_sweep import change_metrics, configs, parse_settings, straight_metrics
+from assist.experiments._intent_setup import configs, parse_settings
+from assist.experiments._sweep_task import change_metrics, straight_metrics
 from assist.stack import load_stack
 from common.errors import InputError
 from common.geometry import Pose2D, polygons_overlap

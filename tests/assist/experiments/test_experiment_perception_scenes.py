@@ -73,7 +73,7 @@ def test_csv_holds_every_frame(one_run):
 
 
 @pytest.mark.parametrize("argv, words", [
-    (["--runs", "0"], "--runs must be at least 1"),
+    (["--runs", "0"], "--runs 0: must be a whole number from 1 to 1000"),
     (["--scenes", "no_such_scene"], "invalid choice"),
     (["--config", "/nonexistent/perception.yaml", "--scenes", "desk", "--runs", "1"], "perception.yaml"),
 ])

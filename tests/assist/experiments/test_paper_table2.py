@@ -136,7 +136,7 @@ def test_a_run_is_reproduced_by_perceive_scene_with_seed_plus_run(one_run):
         assert abs(float(ha) - float(hb)) <= 0.2
 
 
-@pytest.mark.parametrize("args, message", [(["--runs", "0"], "--runs must be at least 1")])
+@pytest.mark.parametrize("args, message", [(["--runs", "0"], "--runs 0: must be a whole number from 1 to 1000")])
 def test_bad_arguments_are_one_line_errors(args, message):
     code, out, err = run(*args)
     lines = [ln for ln in err.splitlines() if ln and not ln.startswith("pybullet build time")]

@@ -13,7 +13,8 @@ from assist.intent.belief import Belief, initial_belief
 from assist.intent.config import IntentConfig, load_intent_config
 from assist.intent.geometry import Target, approach_cost, match_targets
 from assist.intent.joystick import JoystickConfig, JoystickSample, to_velocity
-from assist.users.scripted import SteeringUser, SteeringUserSpec, TargetChange, TargetSpec
+from assist.users.specs import SteeringUserSpec, TargetChange, TargetSpec
+from assist.users.scripted import SteeringUser
 from common.config import from_dict
 from common.errors import ConfigError, InputError
 from common.geometry import Pose2D

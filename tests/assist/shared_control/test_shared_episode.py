@@ -2,8 +2,8 @@
 
 import pytest
 
-from assist.shared_control.loop import run_shared_episode
-from assist.users.scripted import load_user
+from assist.runner import run_shared_episode
+from assist.users.specs import load_user
 from sim.scene import load_scene
 
 

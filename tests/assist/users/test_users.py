@@ -8,9 +8,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from assist.intent.joystick import JoystickConfig, to_velocity
-from assist.users.scripted import (NoInputUserSpec, Segment, SegmentsUser, SegmentsUserSpec, SteeringUser, SteeringUserSpec,
-                          TargetChange, TargetSpec, load_user, make_user, resolve_target, shipped_users,
-                          user_from_dict)
+from assist.users.scripted import SegmentsUser, SteeringUser, make_user, resolve_target
+from assist.users.specs import (NoInputUserSpec, Segment, SegmentsUserSpec, SteeringUserSpec, TargetChange, TargetSpec,
+                                load_user, shipped_users, user_from_dict)
 from common.errors import ConfigError, InputError
 from common.geometry import Pose2D
 from intent_fixtures import cand
@@ -211,7 +211,7 @@ def test_change_of_mind_switches_the_goal_at_its_time():
 def test_every_user_field_is_documented():
     import dataclasses
     from pathlib import Path
-    from assist.users.scripted import Segment
+    from assist.users.specs import Segment
     doc = (Path(__file__).resolve().parents[3] / "docs" / "users.md").read_text()
     for cls in (SegmentsUserSpec, SteeringUserSpec, NoInputUserSpec, Segment, TargetSpec, TargetChange):
         for f in dataclasses.fields(cls):
