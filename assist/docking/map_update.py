@@ -78,3 +78,12 @@ def map_points(points: np.ndarray, T_world_camera: np.ndarray, cam: CameraConfig
     return P[P[:, 2] >= floor_noise_height_m(d, cam, cfg.floor_noise_sigmas)]
 
 
+def merge_percept(grid, percept):
+    """The map after one look: exact obstacles from perfect perception, or the frame's points as
+    evidence. Returns `grid` itself when the look brought nothing to merge."""
+    if percept.obstacle_polygons:
+        grid = grid.with_polygons(list(percept.obstacle_polygons))
+    if percept.obstacle_points is not None:
+        grid = grid.with_points(percept.obstacle_points)
+    return grid
+

@@ -20,6 +20,7 @@ import numpy as np
 from assist.docking.candidate import Candidate, odom_to_world
 from assist.docking.controller import Reference, tracking_errors
 from assist.docking.driver import Driver, FollowResult
+from assist.docking.map_update import merge_percept
 from assist.docking.perturb import perturb_candidates
 from assist.docking.record import Track
 from assist.stack import Stack
@@ -87,10 +88,9 @@ class DockingStages:
         if p.perception_ms is not None:
             self.perception_ms.append(p.perception_ms)
         self.observed_edges = p.observed_edges
-        if p.obstacle_polygons:
-            self._set_grid(self.grid.with_polygons(list(p.obstacle_polygons)))
-        if p.obstacle_points is not None:
-            self._set_grid(self.grid.with_points(p.obstacle_points))
+        grid = merge_percept(self.grid, p)
+        if grid is not self.grid:
+            self._set_grid(grid)
         return perturb_candidates(p.candidates, self.cfg.location_error, self.stack.chair, self.rng)
 
     def _set_grid(self, grid: OccupancyGrid) -> None:
