@@ -20,3 +20,13 @@ class ConfigError(DockassistError):
 
 class InputError(DockassistError):
     """Unusable input data (a point cloud, a joystick script, a command-line value)."""
+
+
+class CloudFileError(InputError):
+    """A point-cloud file whose header or data is not what the format says, or that would not fit the
+    memory a depth frame may take. Message: `file: field: problem` (field: a header key such as
+    POINTS, or DATA for the payload)."""
+
+    def __init__(self, source: str, field: str, problem: str):
+        self.source, self.field, self.problem = source, field, problem
+        super().__init__(f"{source}: {field}: {problem}" if field else f"{source}: {problem}")

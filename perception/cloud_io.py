@@ -1,4 +1,9 @@
-"""Point clouds from files (.pcd, .ply via open3d) and the checks every cloud passes before perception.
+"""Point clouds from files (.pcd, .ply) and the checks every cloud passes before perception.
+
+Files are read by the project's own parsers (perception/pcd_file.py, perception/ply_file.py):
+every header entry is checked against the data present, and the memory a file would take is
+checked against a stated cap before its data is read (perception/validate_cloud.py). open3d's
+readers are not used: they trust the header, and on a truncated file return uninitialised memory.
 
 Organised clouds (a PCD with HEIGHT > 1) keep their (H, W, 3) image layout with NaN where the
 sensor saw nothing: the layout is what lets perception reason about camera rays.
@@ -6,18 +11,17 @@ sensor saw nothing: the layout is what lets perception reason about camera rays.
 
 from __future__ import annotations
 
-import contextlib
-import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from common.errors import InputError
+from perception.validate_cloud import MAX_POINTS, READ_BUDGET_BYTES, check_image_layout
 
 SUPPORTED_SUFFIXES = (".pcd", ".ply")
-# open3d needs a few hundred bytes per point; far beyond a depth camera's frame is a mistake.
+# Larger than any file the memory cap lets through (MAX_POINTS rows of ascii text at most ~64 bytes
+# a value would pass it, but the budget refuses those first): refuse without opening the file.
 MAX_FILE_BYTES = 2 * 1024 ** 3
 
 
@@ -33,52 +37,9 @@ class Cloud:
         return self.points.ndim == 3
 
 
-@contextlib.contextmanager
-def _captured_native_output():
-    """open3d's readers (RPly, the PCD parser) print straight to the C streams; keep that off the
-    user's terminal and hand it back so an error message can quote it."""
-    captured: list[str] = []
-    with tempfile.TemporaryFile(mode="w+b") as tmp:
-        saved = [os.dup(1), os.dup(2)]
-        try:
-            os.dup2(tmp.fileno(), 1)
-            os.dup2(tmp.fileno(), 2)
-            yield captured
-        finally:
-            os.dup2(saved[0], 1)
-            os.dup2(saved[1], 2)
-            for fd in saved:
-                os.close(fd)
-            tmp.seek(0)
-            captured.append(tmp.read(4000).decode("utf-8", "replace"))
-
-
-def _pcd_layout(path: Path) -> tuple[int, int] | None:
-    """(width, height) from a PCD header, or None when the header is unreadable."""
-    width = height = None
-    try:
-        with open(path, "rb") as f:
-            for _ in range(30):
-                line = f.readline(512)
-                if not line:
-                    break
-                parts = line.decode("ascii", "replace").split()
-                if not parts:
-                    continue
-                key = parts[0].upper()
-                if key == "WIDTH" and len(parts) > 1 and parts[1].isdigit():
-                    width = int(parts[1])
-                elif key == "HEIGHT" and len(parts) > 1 and parts[1].isdigit():
-                    height = int(parts[1])
-                elif key == "DATA":
-                    break
-    except OSError:
-        return None
-    return (width, height) if width and height else None
-
-
 def read_cloud(path: str | Path) -> Cloud:
-    """Read a .pcd or .ply point cloud. Raises InputError with the reason and the fix."""
+    """Read a .pcd or .ply point cloud. Raises InputError (CloudFileError for a file that is not what
+    it says: `file: field: problem`) with the reason and the fix."""
     p = Path(path)
     if not p.exists():
         raise InputError(f"{p}: file not found")
@@ -87,29 +48,24 @@ def read_cloud(path: str | Path) -> Cloud:
     suffix = p.suffix.lower()
     if suffix not in SUPPORTED_SUFFIXES:
         raise InputError(f"{p}: unsupported file type '{p.suffix or '(none)'}'; give a .pcd or .ply point cloud")
-    size = p.stat().st_size
-    if size == 0:
-        raise InputError(f"{p}: the file is empty")
-    if size > MAX_FILE_BYTES:
-        raise InputError(f"{p}: {size / 1e9:.1f} GB is too large for one depth frame; crop or downsample it first")
-    import open3d as o3d
-    o3d.utility.set_verbosity_level(o3d.utility.VerbosityLevel.Error)
-    with _captured_native_output() as out:
-        try:
-            pcd = o3d.io.read_point_cloud(str(p), remove_nan_points=False, remove_infinite_points=False)
-            pts = np.asarray(pcd.points, dtype=np.float64).copy()
-        except (RuntimeError, ValueError, MemoryError) as e:
-            pts, err = None, str(e)
+    try:
+        size = p.stat().st_size
+        if size == 0:
+            raise InputError(f"{p}: the file is empty")
+        if size > MAX_FILE_BYTES:
+            raise InputError(f"{p}: {size / 1e9:.1f} GB is too large for one depth frame (at most {MAX_POINTS:,} "
+                             f"points in {READ_BUDGET_BYTES / 1e9:.1f} GB); crop or downsample it first")
+        if suffix == ".pcd":
+            from perception.pcd_file import read_pcd
+            pts, (width, height) = read_pcd(p, size)
+            if height > 1:
+                pts = pts.reshape(height, width, 3)
+                check_image_layout(pts, str(p))
         else:
-            err = ""
-    if pts is None or len(pts) == 0:
-        detail = (err or (out[0].strip().splitlines() or [""])[0]).strip()
-        raise InputError(f"{p}: no points could be read (corrupt or not a {suffix[1:].upper()} point cloud)"
-                         + (f": {detail}" if detail else ""))
-    if suffix == ".pcd":
-        layout = _pcd_layout(p)
-        if layout and layout[1] > 1 and layout[0] * layout[1] == len(pts):
-            pts = pts.reshape(layout[1], layout[0], 3)
+            from perception.ply_file import read_ply
+            pts = read_ply(p, size)
+    except OSError as e:
+        raise InputError(f"{p}: cannot read the file ({e.strerror or e})") from None
     return Cloud(validate_points(pts, str(p)), str(p))
 
 

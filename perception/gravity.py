@@ -107,31 +107,65 @@ def _fit_plane(P: np.ndarray) -> tuple[np.ndarray, float]:
     return n, -float(n @ c)
 
 
+# Fewer points than this after voxelising and no plane is looked for: 50 voxels of 3 cm are a patch
+# of 0.05 m^2, far below the floor_min_points a floor must have.
+_MIN_PLANE_POINTS = 50
+# open3d refuses a voxel grid with more than INT_MAX (2^31 - 1) cells along an axis ("voxel_size is
+# too small"); a voxel never finer than the extent / 2^30 stays clear of that by a factor of two.
+_MAX_VOXELS_PER_AXIS = 2 ** 30
+
+
+def usable_points(P_cam: np.ndarray) -> np.ndarray:
+    """The rows of (N, 3) that are finite and within the sensor's range (validate_cloud): what the
+    floor search may use. The same array when all are (the pipeline has already dropped the rest)."""
+    from perception.validate_cloud import SENSOR_MAX_RANGE_M
+    P = np.asarray(P_cam, dtype=np.float64).reshape(-1, 3)
+    with np.errstate(over="ignore", invalid="ignore"):
+        ok = np.einsum("ij,ij->i", P, P) <= SENSOR_MAX_RANGE_M ** 2     # False for NaN, inf and overflow
+    return P if ok.all() else P[ok]
+
+
+def safe_voxel_m(P: np.ndarray, voxel_m: float) -> float:
+    """`voxel_m`, or coarser where the cloud's extent would need more voxels along an axis than
+    open3d can index (points within the sensor range never do: 25 m / 3 cm = 833)."""
+    if len(P) == 0:
+        return voxel_m
+    extent = float((P.max(axis=0) - P.min(axis=0)).max())
+    return max(voxel_m, extent / _MAX_VOXELS_PER_AXIS)
+
+
 def estimate_floor(P_cam: np.ndarray, weight: float, n_pixels: int, cfg: PerceptionConfig,
                    rng: np.random.Generator) -> GravityFrame | None:
     """The floor: the largest plane facing the camera's up (-y) within `floor_max_angle_deg` that has
     (almost) nothing below it. A table top seen without the floor fails that last test, because the
-    floor is the lowest surface in a room. None when no plane qualifies."""
+    floor is the lowest surface in a room. None when no plane qualifies. Rows that are not finite or
+    lie beyond the sensor's range are left out (a stray return must not decide the voxel grid)."""
     import open3d as o3d
     from perception.config import KINECT_PIXELS
+    P_cam = usable_points(P_cam)
+    if len(P_cam) < _MIN_PLANE_POINTS:
+        return None
     o3d.utility.set_verbosity_level(o3d.utility.VerbosityLevel.Error)
     o3d.utility.random.seed(int(rng.integers(0, 2 ** 31 - 1)))
-    pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(P_cam)).voxel_down_sample(cfg.ransac_voxel_m)
+    voxel = safe_voxel_m(P_cam, cfg.ransac_voxel_m)
+    pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(P_cam)).voxel_down_sample(voxel)
     min_support = cfg.floor_min_points * n_pixels / KINECT_PIXELS / weight
     rng_cam = np.linalg.norm(P_cam, axis=1)
     below_margin = np.maximum(cfg.floor_below_margin_m, cfg.height_tol(rng_cam))
     best = None
     for _ in range(cfg.ransac_max_planes):
-        if len(pcd.points) < 50:
+        if len(pcd.points) < _MIN_PLANE_POINTS:
             break
         model, inl = pcd.segment_plane(distance_threshold=cfg.ransac_distance_m, ransac_n=3,
                                        num_iterations=cfg.ransac_iterations)
         n, d = np.asarray(model[:3], float), float(model[3])
         scale = np.linalg.norm(n)
+        pcd = pcd.select_by_index(inl, invert=True)
+        if not (scale > 0 and np.isfinite(d)):      # degenerate points (all on one line): no plane
+            continue
         n, d = n / scale, d / scale
         if d < 0:
             n, d = -n, -d
-        pcd = pcd.select_by_index(inl, invert=True)
         angle = math.degrees(math.acos(float(np.clip(n @ [0.0, -1.0, 0.0], -1, 1))))
         if angle > cfg.floor_max_angle_deg or d <= 0.05:
             continue

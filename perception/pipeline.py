@@ -28,6 +28,7 @@ from perception.gravity import (GravityFrame, estimate_floor, finite_rows, frame
                                 row_norms)
 from perception.surfaces import find_surfaces
 from perception.types import CameraIntrinsics, FrameInfo, PerceptionResult, Refusal
+from perception.validate_cloud import SENSOR_MAX_RANGE_M, drop_far_points
 from perception.visibility import build_depth_view
 
 
@@ -142,6 +143,7 @@ def perceive(points: np.ndarray, T_world_camera: np.ndarray | None, config: Perc
     pts, n_in = checked_points(points, "point cloud", cfg.min_valid_points)
     if (camera_height_m is None) != (camera_pitch_deg is None):
         raise InputError("give both the camera height and the camera pitch, or neither")
+    pts, notes = _within_sensor_range(pts, n_in, cfg)
     Pc, weight, n_pixels, grid = working_set(pts, cfg, rng)
     scales = _scales(weight, n_pixels, cfg)
     clock.lap("validate")
@@ -163,7 +165,7 @@ def perceive(points: np.ndarray, T_world_camera: np.ndarray | None, config: Perc
     clock.lap("frame")
 
     def result(structures=(), candidates=(), refusals=()):
-        return PerceptionResult(tuple(structures), tuple(candidates), tuple(refusals), _frame_info(frame),
+        return PerceptionResult(tuple(structures), tuple(candidates), tuple(refusals) + notes, _frame_info(frame),
                                 clock.done(), n_in, len(Pc), scales.min_points)
 
     if frame is None:
@@ -217,6 +219,22 @@ def perceive(points: np.ndarray, T_world_camera: np.ndarray | None, config: Perc
             f"{len(structures)} surface(s) at table height, but no seen edge has a free stretch as wide as "
             f"the box ({cfg.box_width_m:.3f} m) with nothing under it"))
     return result(structures, candidates, refusals)
+
+
+def _within_sensor_range(pts: np.ndarray, n_valid: int, cfg: PerceptionConfig) -> tuple[np.ndarray, tuple]:
+    """Points beyond the sensor's range (validate_cloud.SENSOR_MAX_RANGE_M) are no return of a depth
+    camera: they become NaN (no return) and are counted in a `points_out_of_range` refusal, so one
+    stray value cannot stretch a voxel grid, a cluster grid or the depth view. InputError when too
+    few points are left."""
+    pts, n_far = drop_far_points(pts)
+    if not n_far:
+        return pts, ()
+    if n_valid - n_far < cfg.min_valid_points:
+        raise InputError(f"point cloud: only {n_valid - n_far} valid points within {SENSOR_MAX_RANGE_M} m of the "
+                         f"camera ({n_far} farther dropped); at least {cfg.min_valid_points} are needed")
+    return pts, (Refusal("points_out_of_range",
+                         f"{n_far} of {n_valid} points lie farther than {SENSOR_MAX_RANGE_M} m from the camera, "
+                         "beyond any return of the sensor, and were dropped"),)
 
 
 def _where(candidates) -> str:

@@ -7,9 +7,12 @@ the ground-truth oracle and the overlap check below.
 Rectangular tables use a local frame at the centre of the top, on the floor: x along
 `length_m`, y along `width_m`. Seen from the front (standing at -y, looking toward +y), the
 sides are `front` (-y), `back` (+y), `left` (-x) and `right` (+x).
-"""
 
-from __future__ import annotations
+Loading is linear in the items (tests/sim/test_scene_scale.py): the overlap check pairs only solids
+sharing a grid cell (sim/scene_overlap.py), libyaml parses the YAML, and this module has no `from
+__future__ import annotations` on purpose: the config loader calls typing.get_type_hints per item,
+which compiles string annotations anew each time (half the time of building a large scene).
+"""
 
 import dataclasses
 import math
@@ -18,11 +21,13 @@ from pathlib import Path
 from typing import Literal
 
 import numpy as np
+import yaml
 
 from common.config import CONFIG_DIR, FieldProblem, from_dict, named_yaml, param, read_yaml
 from common.errors import ConfigError
 from common.geometry import Pose2D, transform_points_2d
-from sim.solids import Solid, box_solid, cylinder_solid, solids_intersect
+from sim.scene_overlap import first_overlap
+from sim.solids import Solid, box_solid, cylinder_solid
 
 SCENES_DIR = CONFIG_DIR / "scenes"
 Side = Literal["front", "back", "left", "right"]
@@ -309,11 +314,9 @@ class Scene:
         return self.viewpoint(view).pose if view is not None else self.wheelchair_start.pose
 
     def object_solids(self) -> list[Solid]:
-        out = []
-        for o in self.objects:
-            z0 = self.structure(o.on).height_m
-            out.append(cylinder_solid(o.id, o.kind, (o.x_m, o.y_m), o.radius_m, z0, z0 + o.height_m))
-        return out
+        tops = {s.id: s.height_m for s in self.docking_structures}    # one look-up table, not a scan per object
+        return [cylinder_solid(o.id, o.kind, (o.x_m, o.y_m), o.radius_m, tops[o.on], tops[o.on] + o.height_m)
+                for o in self.objects]
 
     def solids(self) -> list[Solid]:
         out: list[Solid] = []
@@ -344,12 +347,12 @@ class Scene:
     def _check_overlaps(self):
         # Objects stand on their table's top (touching, not overlapping), so they are checked too.
         solids = self.solids()
-        for i, a in enumerate(solids):
-            for b in solids[i + 1:]:
-                if a.owner != b.owner and solids_intersect(a, b, tol_m=1e-4):
-                    raise FieldProblem(_field_of(self, a.owner),
-                                       f"{a.part} of {a.owner!r} overlaps {b.part} of {b.owner!r} "
-                                       f"({_field_of(self, b.owner)}); move or resize one of them")
+        hit = first_overlap(solids)
+        if hit is not None:
+            a, b = solids[hit[0]], solids[hit[1]]
+            raise FieldProblem(_field_of(self, a.owner),
+                               f"{a.part} of {a.owner!r} overlaps {b.part} of {b.owner!r} "
+                               f"({_field_of(self, b.owner)}); move or resize one of them")
 
 
 def _field_of(scene: Scene, item_id: str) -> str:
@@ -374,9 +377,22 @@ def _unbool_on_keys(data):
     return data
 
 
+def _read_scene_yaml(p: Path):
+    """The YAML document, parsed by libyaml (7 times faster than PyYAML's Python parser on a scene of
+    10,000 chairs: 1.1 s against 7.1 s) with the same safe constructors. Anything it cannot read
+    is read again by `read_yaml`, so a missing file or a YAML error is reported as for every config."""
+    loader = getattr(yaml, "CSafeLoader", None)
+    if loader is None or not p.is_file():
+        return read_yaml(p)
+    try:
+        return yaml.load(p.read_text(), Loader=loader)
+    except (yaml.YAMLError, UnicodeDecodeError, OSError):
+        return read_yaml(p)
+
+
 def load_scene(name_or_path: str | Path) -> Scene:
     p = scene_path(name_or_path)
-    return dataclasses.replace(from_dict(Scene, _unbool_on_keys(read_yaml(p)), source=str(p)), source=str(p))
+    return dataclasses.replace(from_dict(Scene, _unbool_on_keys(_read_scene_yaml(p)), source=str(p)), source=str(p))
 
 
 def shipped_scenes() -> list[str]:

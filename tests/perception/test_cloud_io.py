@@ -1,4 +1,7 @@
-"""Reading .pcd/.ply files and validating clouds: every bad input is a clear InputError."""
+"""Reading .pcd/.ply files and validating clouds: every bad input is a clear InputError.
+
+The header checks of each format are in test_pcd_file.py and test_ply_file.py; the memory, range
+and layout limits in test_cloud_limits.py; fuzzing in test_fuzz_files.py."""
 
 from __future__ import annotations
 
@@ -13,11 +16,6 @@ from perception.cloud_io import read_cloud, validate_points
 from tests.perception.conftest import real_cloud
 
 
-def _write(path, pts):
-    pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.asarray(pts, float)))
-    assert o3d.io.write_point_cloud(str(path), pcd)
-
-
 def test_real_pcd_keeps_its_organised_layout_with_nan():
     c = read_cloud(real_cloud("five_people.pcd"))
     assert c.organised and c.points.shape == (480, 640, 3)
@@ -25,20 +23,38 @@ def test_real_pcd_keeps_its_organised_layout_with_nan():
     assert 0 < nan.sum() < nan.size          # holes are kept as NaN, not dropped
 
 
-@pytest.mark.parametrize("suffix", [".pcd", ".ply"])
-def test_round_trip_unorganised(tmp_path, suffix):
+@pytest.mark.parametrize("suffix, compressed, ascii", [(".pcd", False, False), (".pcd", True, False),
+                                                       (".pcd", False, True), (".ply", False, False),
+                                                       (".ply", False, True)])
+def test_round_trip_of_open3d_files(tmp_path, suffix, compressed, ascii):
+    """Files open3d writes (every data kind) read back as the points written."""
     pts = np.random.default_rng(0).uniform(-1, 1, (500, 3))
-    _write(tmp_path / f"c{suffix}", pts)
-    c = read_cloud(tmp_path / f"c{suffix}")
+    p = tmp_path / f"c{suffix}"
+    pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts))
+    assert o3d.io.write_point_cloud(str(p), pcd, write_ascii=ascii, compressed=compressed)
+    c = read_cloud(p)
     assert c.points.shape == (500, 3) and not c.organised
     np.testing.assert_allclose(c.points, pts, atol=1e-5)
 
 
+@pytest.mark.parametrize("name", ["five_people.pcd", "milk_cartoon_all_small_clorox.pcd",
+                                  "table_scene_mug_stereo_textured.pcd"])
+def test_real_clouds_read_as_open3d_reads_them(name):
+    """The real PCL clouds (binary_compressed, padded to the page by PCL's writer) give exactly the
+    points open3d gave before the reader was our own, NaN for NaN."""
+    path = real_cloud(name)
+    ref = np.asarray(o3d.io.read_point_cloud(str(path), remove_nan_points=False, remove_infinite_points=False).points)
+    c = read_cloud(path)
+    assert c.points.shape == (480, 640, 3)
+    np.testing.assert_array_equal(c.points.reshape(-1, 3), ref)
+
+
 @pytest.mark.parametrize("content, expect", [
-    (b"", "empty"),
-    (b"\x00\xff garbage " * 300, "no points could be read"),
+    (b"", "the file is empty"),
+    (b"\x00\xff garbage " * 300, "DATA: no DATA line ends the header"),
+    (b"\x00\xff garbage\n" * 300, "header line 1: is not ASCII text"),
     (b"# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 10\nHEIGHT 1\n"
-     b"POINTS 10\nDATA binary\n\x00\x00", "no points could be read"),
+     b"POINTS 10\nDATA binary\n\x00\x00", "DATA: truncated: POINTS 10 x 12 bytes a point needs 120 bytes"),
 ])
 def test_corrupt_files_are_input_errors(tmp_path, content, expect):
     p = tmp_path / "bad.pcd"
@@ -60,7 +76,7 @@ def test_missing_directory_and_unsupported(tmp_path):
 def test_bad_ply_header_is_reported(tmp_path):
     p = tmp_path / "bad.ply"
     p.write_text("not a ply at all\n")
-    with pytest.raises(InputError, match="no points could be read"):
+    with pytest.raises(InputError, match="bad.ply: ply: the file does not start with the line 'ply'"):
         read_cloud(p)
 
 

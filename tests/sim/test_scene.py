@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import re
+import time
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +20,7 @@ from common.robot import CameraConfig, WheelchairConfig
 from sim import scene as schema
 from sim.oracle import ground_truth, load_oracle_config, wheelchair_blockers
 from sim.scene import RectTable, RoundTable, Scene, load_scene, shipped_scenes
+from tests.conftest import fuzz_settings, record_time
 
 PAPER_SCENES = ["table_4_chairs", "desk", "desk_2_objects", "workbench", "workbench_2_objects",
                 "workbench_1_object_1_chair", "round_table_3_chairs", "round_table_2_objects_3_chairs"]
@@ -256,3 +258,60 @@ def test_docs_example_loads(tmp_path):
 def test_docs_list_every_shipped_scene():
     for name in shipped_scenes():
         assert f"`{name}`" in DOC
+
+
+# ---------------------------------------------------------------- fuzzing the loader
+
+_SCENE_TEXTS = [(schema.SCENES_DIR / f"{n}.yaml").read_text() for n in ("table_4_chairs", "desk_2_objects",
+                                                                         "round_table_legs", "room_corner")]
+_YAML_VALUES = ["0", "-1", "1e308", "-1e308", "1e-300", "1e400", ".nan", "-.inf", "null", "~", "true", "'0'", "x",
+                "[]", "[1, 2]", "{}", "{a: 1}", "-0.0", "3000000000", "99999999999999999999999", "'on'", "on",
+                "table", "chairs", "&a 1", "*a", "!!binary aGk=", "\"\\x00\"", "|\n  text"]
+# A shipped scene of up to 30 items loads in tens of milliseconds; 5 s per mutated file allows a
+# shared machine a hundredfold.
+_SCENE_BOUND_S = 5.0
+
+
+@st.composite
+def _mutated_scene(draw) -> str:
+    lines = draw(st.sampled_from(_SCENE_TEXTS)).splitlines()
+    for _ in range(draw(st.integers(1, 4))):
+        i = draw(st.integers(0, len(lines) - 1))
+        op = draw(st.sampled_from(["value", "value", "value", "drop", "repeat", "swap", "cut", "chars"]))
+        if op == "value" and ":" in lines[i]:
+            head, _, rest = lines[i].partition(":")
+            fields = rest.split(",")
+            k = draw(st.integers(0, len(fields) - 1))
+            key, sep, _ = fields[k].rpartition(":")
+            fields[k] = f"{key}{sep} {draw(st.sampled_from(_YAML_VALUES))}" if sep else f" {draw(st.sampled_from(_YAML_VALUES))}"
+            lines[i] = head + ":" + ",".join(fields)
+        elif op == "drop" and len(lines) > 1:
+            lines.pop(i)
+        elif op == "repeat":
+            lines.insert(i, lines[i])
+        elif op == "swap":
+            j = draw(st.integers(0, len(lines) - 1))
+            lines[i], lines[j] = lines[j], lines[i]
+        elif op == "cut":
+            lines = lines[:i] + [lines[i][:draw(st.integers(0, len(lines[i])))]]
+        elif op == "chars":
+            at = draw(st.integers(0, len(lines[i])))
+            lines[i] = lines[i][:at] + draw(st.text(alphabet="{}[]:,-'\"#&*!| \t0.5e", max_size=4)) + lines[i][at:]
+    return "\n".join(lines) + "\n"
+
+
+@fuzz_settings(40)
+@given(_mutated_scene())
+def test_mutated_scene_yaml_loads_or_raises_a_config_error(tmp_path_factory, text):
+    """Whatever a hand edit does to a scene file: a scene, or one line naming the file (never a traceback)."""
+    p = tmp_path_factory.mktemp("scene") / "s.yaml"
+    p.write_text(text)
+    t = time.perf_counter()
+    try:
+        sc = load_scene(p)
+    except ConfigError as e:
+        assert "\n" not in str(e) and str(e).startswith(str(p)), str(e)
+        sc = None
+    record_time("load_scene", time.perf_counter() - t)
+    assert time.perf_counter() - t < _SCENE_BOUND_S
+    assert sc is None or isinstance(sc, Scene)
