@@ -41,6 +41,15 @@ floor_fit_max_offset_m: 0.02
 # points of an episode leave no cell with the two points that make it occupied.
 floor_noise_sigmas: 5.0
 brake_decel_mps2: 0.8
+# Sensor faults (assist/docking/sensing.py frame_fault). Over the 41 starts of the 12 shipped scenes
+# a 320 x 240 monitor frame had at least 80 % valid pixels (two_tables, view 0, the least); a
+# quarter of that is no view of the room. A frame older than one monitor period (2 Hz) describes a
+# world the chair left 0.2 m behind at its 0.4 m/s approach speed.
+frame_min_valid_fraction: 0.2
+frame_max_age_s: 0.5
+# How long a stopped chair waits for its camera before it gives up (sensor_fault). Camera blackouts
+# of up to 3 s while driving are the case the chair must ride out (issue #16).
+sensor_fault_wait_s: 3.0
 docked_position_tol_m: 0.03  # issue #5 target: 3 cm lateral, 2 deg heading
 docked_heading_tol_deg: 2.0
 record_hz: 10.0

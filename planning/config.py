@@ -27,6 +27,19 @@ class GridConfig:
     knee_height_m: float = param(0.66, gt=0.0, le=2.0, doc="LOW below, HIGH above")
     head_height_m: float = param(1.50, gt=0.0, le=3.0, doc="points higher than this cannot touch the chair")
     min_points_per_cell: int = param(2, ge=1, le=10000, doc="points (summed over frames) that make a cell occupied")
+    max_points_per_cell: float = param(6.0, gt=0.0, le=1e6, doc="a cell's count is clamped here (bounds how long "
+                                       "clearing takes)")
+    miss_points_per_frame: float = param(1.0, gt=0.0, le=1e6, doc="count a cell loses in a frame whose rays pass "
+                                         "through it without a hit")
+    hit_protects_cells: int = param(1, ge=0, le=10, doc="a cell within this many cells of one hit in the same "
+                                    "frame is not cleared by that frame")
+    ray_graze_margin_m: float = param(0.02, ge=0.0, le=0.5, doc="a ray this close under a cell's highest hit "
+                                      "grazes it and does not pass through")
+    ray_spacing_m: float = param(0.025, gt=0.0, le=1.0, doc="a depth camera's rays are traced at most this far "
+                                 "apart across, at its maximum range")
+    ray_row_spacing_m: float = param(0.05, gt=0.0, le=1.0, doc="and this far apart up and down")
+    unknown_is_free: bool = param(False, doc="true: cells no sensor has seen count as free (the map before "
+                                  "issue #16); false: they are obstacles to the planner")
     max_cells: int = param(16_000_000, ge=100, doc="refuse grids larger than this (memory guard)")
     scene_margin_m: float = param(1.7, ge=0.0, le=20.0, doc="free border around a scene's furniture and poses "
                                   "when a map is built for a whole scene")
@@ -36,6 +49,8 @@ class GridConfig:
             raise FieldProblem("knee_height_m", "must be above floor_clearance_m")
         if self.head_height_m <= self.knee_height_m:
             raise FieldProblem("head_height_m", "must be above knee_height_m")
+        if self.max_points_per_cell < self.min_points_per_cell:
+            raise FieldProblem("max_points_per_cell", "must be at least min_points_per_cell (a cell could never be occupied)")
 
 
 @dataclass(frozen=True)

@@ -1,4 +1,5 @@
-"""2.5-D obstacle grid with two height layers, built from world-frame point clouds or from polygons.
+"""2.5-D obstacle grid with two height layers that knows free, occupied and unknown, built from
+world-frame point clouds and rays, or from polygons.
 
 LOW holds what can hit the chair anywhere: points from `floor_clearance_m` up to `knee_height_m`
 (table legs, chair seats, walls, pedestals, panels). HIGH holds what the footrest and knees may pass
@@ -6,16 +7,26 @@ under but the seat back, the torso and the user may not: points from `knee_heigh
 `head_height_m` (table tops, things on them). Points outside both bands are ignored.
 
 Cells are `resolution_m` squares; row i spans y in [y0 + i*res, y0 + (i+1)*res), column j likewise in x.
-A cell is occupied in a layer once it has gathered `min_points_per_cell` points (summed over frames).
 
-Merging frames: `with_points` adds a frame's points to the counts, so a static world fills in as the
-chair moves and sees more of it. There is no ray clearing: a cell once occupied stays occupied, and
-space never seen counts as free (the planner replans when new frames show something in the way).
-`decayed(f)` scales every count by f, so evidence from old frames fades if a caller wants that.
+Per layer a cell holds evidence of being occupied (a count of points, with the lowest and highest
+height they were seen at), whether any ray or point ever reached it (seen), and whether it is known
+free without a ray (the exception mask: where the chair has stood, a knee space perception saw
+empty). A cell is occupied once its count reaches `min_points_per_cell`; unknown while it was never
+seen. `occupied(layer)`, what the planner's validity reads, is the evidence or, unless
+`grid.unknown_is_free`, an unknown cell outside the exception mask: space no sensor has looked at is
+not free (the mast camera cannot see behind or beside the chair).
+
+Merging frames: `with_rays` applies one frame: its hits add points and its rays take points away
+from the cells they pass through without a hit, so what moved away is cleared after a few frames
+(the rule and its numbers: planning/free_space.py, config/planner.yaml). `with_points` adds points
+alone (no clearing); `decayed(f)` scales every count by f. Grids built with `empty` or from polygons
+(`from_polygons`, the exact map of a whole scene) are fully known: what no polygon covers is free;
+`unseen` starts a map that knows nothing, as a chair's own map does.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from functools import cached_property
@@ -24,6 +35,8 @@ import numpy as np
 
 from common.errors import InputError
 from planning.config import GridConfig
+from planning.free_space import (as_points, as_rays, frame_hits, hit_near, layer_of_heights, no_hits,
+                                 passes_through, trace_rays, update_counts)
 
 LAYERS = ("low", "high")
 
@@ -72,7 +85,8 @@ def cells_overlapping_polygon(poly: np.ndarray, x0: float, y0: float, res: float
 
     Separating-axis test against every cell in the polygon's bounding box: the axes are x, y and the
     polygon's edge normals, which is exact for a convex polygon and a square. Faces that only touch
-    (within `tol`) do not count, so a box aligned with the grid lines fills exactly the cells it covers.
+    (within `tol`) do not count, so a box aligned with the grid lines fills exactly the cells it covers;
+    a negative `tol` counts them (closed squares, as the footprint validity does).
     """
     h = res / 2.0
     lo, hi = poly.min(0), poly.max(0)
@@ -105,7 +119,7 @@ class OccupancyGrid:
     origin_x_m: float
     origin_y_m: float
     resolution_m: float
-    low_counts: np.ndarray       # (rows, cols) float32: points (or polygon evidence) per cell
+    low_counts: np.ndarray       # (rows, cols) float32: points (or polygon evidence) per cell, net of ray passes
     high_counts: np.ndarray
     low_labels: np.ndarray       # (rows, cols) int32 index into `labels`, -1 when unknown
     high_labels: np.ndarray
@@ -113,15 +127,32 @@ class OccupancyGrid:
     config: GridConfig
     points_used: int = 0         # points that fell into a layer and inside the grid, over all frames
     points_outside: int = 0      # points in a layer's band but outside the grid
+    # Per layer; None when built without them: seen everywhere, nothing known free, no hit heights.
+    low_seen: np.ndarray | None = None         # (rows, cols) bool: a ray crossed it or a point hit it in the band
+    high_seen: np.ndarray | None = None
+    low_known_free: np.ndarray | None = None   # (rows, cols) bool: free without a ray (with_known_free)
+    high_known_free: np.ndarray | None = None
+    low_hit_z_m: np.ndarray | None = None      # (rows, cols, 2) float32: lowest and highest hit (+inf, -inf: none)
+    high_hit_z_m: np.ndarray | None = None
 
     def __post_init__(self):
-        for name in ("low_counts", "high_counts", "low_labels", "high_labels"):
-            getattr(self, name).setflags(write=False)
+        shape = self.low_counts.shape
+        for layer in LAYERS:
+            for name, fill in (("seen", True), ("known_free", False)):
+                if getattr(self, f"{layer}_{name}") is None:
+                    object.__setattr__(self, f"{layer}_{name}", np.full(shape, fill))
+            if getattr(self, f"{layer}_hit_z_m") is None:
+                object.__setattr__(self, f"{layer}_hit_z_m", no_hits(shape))
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, np.ndarray):
+                v.setflags(write=False)
 
     # ------------------------------------------------------------------ construction
     @classmethod
-    def empty(cls, bounds, cfg: GridConfig | None = None) -> "OccupancyGrid":
-        """A grid with nothing in it covering bounds = (x_min, y_min, x_max, y_max)."""
+    def empty(cls, bounds, cfg: GridConfig | None = None, known: bool = True) -> "OccupancyGrid":
+        """A grid with nothing in it covering bounds = (x_min, y_min, x_max, y_max): all free when
+        `known` (the base of an exact map), all unknown otherwise (`unseen`)."""
         cfg = cfg or GridConfig()
         try:
             x_min, y_min, x_max, y_max = (float(v) for v in bounds)
@@ -136,7 +167,13 @@ class OccupancyGrid:
                              f"more than grid.max_cells = {cfg.max_cells}; use smaller bounds or a coarser resolution")
         z = np.zeros((rows, cols), np.float32)
         lab = np.full((rows, cols), -1, np.int32)
-        return cls(x_min, y_min, res, z, z.copy(), lab, lab.copy(), (), cfg)
+        seen = np.full((rows, cols), bool(known))
+        return cls(x_min, y_min, res, z, z.copy(), lab, lab.copy(), (), cfg, low_seen=seen, high_seen=seen.copy())
+
+    @classmethod
+    def unseen(cls, bounds, cfg: GridConfig | None = None) -> "OccupancyGrid":
+        """A map that has seen nothing yet: every cell unknown (a chair's own map before its first look)."""
+        return cls.empty(bounds, cfg, known=False)
 
     @classmethod
     def from_points(cls, points, bounds, cfg: GridConfig | None = None) -> "OccupancyGrid":
@@ -147,72 +184,135 @@ class OccupancyGrid:
         return cls.empty(bounds, cfg).with_polygons(obstacles)
 
     def _replace(self, **kw) -> "OccupancyGrid":
-        d = {k: getattr(self, k) for k in ("origin_x_m", "origin_y_m", "resolution_m", "low_counts", "high_counts",
-                                           "low_labels", "high_labels", "labels", "config", "points_used",
-                                           "points_outside")}
-        d.update(kw)
-        return OccupancyGrid(**d)
+        return dataclasses.replace(self, **kw)
 
-    def with_points(self, points) -> "OccupancyGrid":
-        """This grid plus one frame of world-frame points (N,3), z up, floor at z = 0."""
-        P = np.asarray(points, dtype=float)
-        if P.ndim != 2 or P.shape[1] != 3:
-            raise InputError(f"point cloud must be an (N,3) array of x, y, z in metres, got shape {P.shape}")
-        if not np.all(np.isfinite(P)):
-            bad = int((~np.isfinite(P).all(1)).sum())
-            raise InputError(f"point cloud has {bad} points with NaN or infinite coordinates; drop them first")
-        cfg, res = self.config, self.resolution_m
-        z = P[:, 2]
+    def _cells_of(self, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(flat cell index, inside the grid) of each point's (x, y)."""
+        res = self.resolution_m
         j = np.floor((P[:, 0] - self.origin_x_m) / res).astype(np.int64)
         i = np.floor((P[:, 1] - self.origin_y_m) / res).astype(np.int64)
         inside = (i >= 0) & (i < self.rows) & (j >= 0) & (j < self.cols)
-        used, outside = self.points_used, self.points_outside
+        return np.where(inside, i * self.cols + j, 0), inside
+
+    def _hits(self, points) -> tuple[dict, int, int]:
+        """A frame's points per layer: {layer: (cells hit, hits, lowest, highest height)} (flat cell indices),
+        with the points used and those in a band but outside the grid."""
+        P = as_points(points)
+        cell, inside = self._cells_of(P)
+        layer = layer_of_heights(P[:, 2], [self.band(name) for name in LAYERS])
+        out = {name: frame_hits(cell[(layer == k) & inside], P[(layer == k) & inside, 2]) for k, name in enumerate(LAYERS)}
+        return out, int(((layer >= 0) & inside).sum()), int(((layer >= 0) & ~inside).sum())
+
+    def with_points(self, points) -> "OccupancyGrid":
+        """This grid plus one frame of world-frame points (N,3), z up, floor at z = 0: hits alone, nothing cleared."""
+        return self._observe(points, None)
+
+    def with_rays(self, origins, ends, hit, points=None) -> "OccupancyGrid":
+        """This grid after one frame of rays, world frame: `origins` (N,3) (or one (3,) for all), `ends` (N,3),
+        `hit` (N,) bool. Each ray passes through the cells it crosses in every layer whose band holds its
+        height over that cell (2.5-D); where `hit`, its end marks its cell in the layer holding the end's
+        height, and otherwise (a return from the floor, a range sensor's no-echo at its range) it passes
+        through its end cell too. The frame's hits are the hit rays' ends, or, when given, `points`: every
+        return of a frame whose rays are a subsample of its pixels (a hit ray's end is one of them and is
+        not counted twice). The update rule: planning/free_space.py."""
+        O, E, H = as_rays(origins, ends, hit)
+        return self._observe(E[H] if points is None else points, (O, E, H))
+
+    def _observe(self, points, rays) -> "OccupancyGrid":
+        cfg, n, shape = self.config, self.rows * self.cols, (self.rows, self.cols)
+        hits, used, outside = self._hits(points)
+        # Both layers side by side (flat): a ray sample's cell index already names its layer.
+        seen = np.concatenate([getattr(self, f"{name}_seen").ravel() for name in LAYERS])
+        hz = np.concatenate([getattr(self, f"{name}_hit_z_m").reshape(n, 2) for name in LAYERS])
+        passed = np.zeros(0, np.int64)
+        if rays is not None:
+            cell, z = trace_rays(*rays, self.origin_x_m, self.origin_y_m, self.resolution_m, self.rows, self.cols,
+                                 [self.band(name) for name in LAYERS])
+            seen[cell] = True
+            held = np.concatenate([getattr(self, f"{name}_counts").ravel() > 0 for name in LAYERS])
+            passed = passes_through(cell, z, held, hz, cfg.ray_graze_margin_m)
         out = {}
-        for name, lo, hi in (("low", cfg.floor_clearance_m, cfg.knee_height_m), ("high", cfg.knee_height_m, cfg.head_height_m)):
-            band = (z >= lo) & (z < hi)
-            sel = band & inside
-            used += int(sel.sum())
-            outside += int((band & ~inside).sum())
-            add = np.bincount(i[sel] * self.cols + j[sel], minlength=self.rows * self.cols).reshape(self.rows, self.cols)
-            out[f"{name}_counts"] = getattr(self, f"{name}_counts") + add.astype(np.float32)
-        return self._replace(**out, points_used=used, points_outside=outside)
+        for k, name in enumerate(LAYERS):
+            cells, count, zmin, zmax = hits[name]
+            mine = passed[(passed >= k * n) & (passed < (k + 1) * n)] - k * n
+            protected = hit_near(cells, shape, cfg.hit_protects_cells)
+            counts, gone = update_counts(getattr(self, f"{name}_counts").ravel(), cells, count, mine, protected,
+                                         cfg.miss_points_per_frame, cfg.max_points_per_cell)
+            z2 = hz[k * n:(k + 1) * n]          # a copy already (concatenate)
+            z2[cells, 0] = np.minimum(z2[cells, 0], zmin)
+            z2[cells, 1] = np.maximum(z2[cells, 1], zmax)
+            z2[gone] = (np.inf, -np.inf)
+            labels = getattr(self, f"{name}_labels").ravel().copy()
+            labels[gone] = -1
+            s = seen[k * n:(k + 1) * n]
+            s[cells] = True
+            out.update({f"{name}_counts": counts.reshape(shape), f"{name}_hit_z_m": z2.reshape(shape + (2,)),
+                        f"{name}_seen": s.reshape(shape), f"{name}_labels": labels.reshape(shape)})
+        return self._replace(**out, points_used=self.points_used + used, points_outside=self.points_outside + outside)
 
     def with_polygons(self, obstacles) -> "OccupancyGrid":
-        """This grid plus exact obstacles: every cell sharing area with a polygon is occupied in each layer
-        whose height band the prism's z range overlaps."""
+        """This grid plus exact obstacles: every cell sharing area with a polygon is occupied (and seen) in each
+        layer whose height band the prism's z range overlaps."""
         cfg = self.config
-        low, high = self.low_counts.copy(), self.high_counts.copy()
-        low_lab, high_lab = self.low_labels.copy(), self.high_labels.copy()
+        st = {name: [getattr(self, f"{name}_{a}").copy() for a in ("counts", "labels", "seen", "hit_z_m")]
+              for name in LAYERS}
         labels = list(self.labels)
         full = np.float32(cfg.min_points_per_cell)
         for ob in obstacles:
             if not isinstance(ob, ObstaclePolygon):
                 raise InputError(f"with_polygons expects ObstaclePolygon items, got {type(ob).__name__}")
-            in_low = ob.z_min_m < cfg.knee_height_m and ob.z_max_m > cfg.floor_clearance_m
-            in_high = ob.z_min_m < cfg.head_height_m and ob.z_max_m > cfg.knee_height_m
-            if not (in_low or in_high):
+            layers = [name for name in LAYERS if ob.z_min_m < self.band(name)[1] and ob.z_max_m > self.band(name)[0]]
+            if not layers:
                 continue
             ii, jj = cells_overlapping_polygon(ob.polygon, self.origin_x_m, self.origin_y_m, self.resolution_m,
                                                self.rows, self.cols)
             if ob.label not in labels:
                 labels.append(ob.label)
             li = labels.index(ob.label)
-            if in_low:
-                low[ii, jj] = np.maximum(low[ii, jj], full)
-                low_lab[ii, jj] = li
-            if in_high:
-                high[ii, jj] = np.maximum(high[ii, jj], full)
-                high_lab[ii, jj] = li
-        return self._replace(low_counts=low, high_counts=high, low_labels=low_lab, high_labels=high_lab,
-                             labels=tuple(labels))
+            for name in layers:
+                counts, lab, seen, hz = st[name]
+                lo, hi = self.band(name)
+                counts[ii, jj] = np.maximum(counts[ii, jj], full)
+                lab[ii, jj], seen[ii, jj] = li, True
+                hz[ii, jj, 0] = np.minimum(hz[ii, jj, 0], max(ob.z_min_m, lo))
+                hz[ii, jj, 1] = np.maximum(hz[ii, jj, 1], min(ob.z_max_m, hi))
+        out = {f"{name}_{a}": v for name in LAYERS for a, v in zip(("counts", "labels", "seen", "hit_z_m"), st[name])}
+        return self._replace(**out, labels=tuple(labels))
+
+    def with_known_free(self, polygons, layers=LAYERS) -> "OccupancyGrid":
+        """This grid with the cells that touch any of the convex `polygons` ((N,2) each) known free in `layers`:
+        space known empty without a ray (the chair's own footprint where it has stood, a knee space whose box
+        perception saw empty). Closed squares, as the validity counts contact. Only unknown cells change
+        meaning: evidence of an obstacle still makes a cell occupied."""
+        bad = [name for name in layers if name not in LAYERS]
+        if bad:
+            raise InputError(f"with_known_free: layers must be among {LAYERS}, got {bad}")
+        masks = {name: getattr(self, f"{name}_known_free").copy() for name in layers}
+        for p in polygons:
+            poly = ObstaclePolygon(np.asarray(p, dtype=float), 0.0, 1.0, "known free").polygon
+            ii, jj = cells_overlapping_polygon(poly, self.origin_x_m, self.origin_y_m, self.resolution_m,
+                                               self.rows, self.cols, tol=-1e-9)
+            for m in masks.values():
+                m[ii, jj] = True
+        return self._replace(**{f"{name}_known_free": m for name, m in masks.items()})
+
+    def seen_everywhere(self) -> "OccupancyGrid":
+        """This grid with every cell known (perfect perception: what no evidence occupies is free)."""
+        full = np.ones((self.rows, self.cols), bool)
+        return self._replace(low_seen=full, high_seen=full.copy())
 
     def cleared(self, low_cells, high_cells) -> "OccupancyGrid":
-        """This grid with the given cells ((rows, cols) index arrays per layer) emptied, e.g. the cells under
-        the chair's own footprint where it stands without touching anything (planning.validity)."""
-        low, high = self.low_counts.copy(), self.high_counts.copy()
-        low[low_cells[0], low_cells[1]] = 0.0
-        high[high_cells[0], high_cells[1]] = 0.0
-        return self._replace(low_counts=low, high_counts=high)
+        """This grid with the given cells ((rows, cols) index arrays per layer) emptied and known free, e.g. the
+        cells under the chair's own footprint where it stands without touching anything (planning.validity)."""
+        out = {}
+        for name, cells in (("low", low_cells), ("high", high_cells)):
+            counts, hz = getattr(self, f"{name}_counts").copy(), getattr(self, f"{name}_hit_z_m").copy()
+            free = getattr(self, f"{name}_known_free").copy()
+            counts[cells[0], cells[1]] = 0.0
+            hz[cells[0], cells[1]] = (np.inf, -np.inf)
+            free[cells[0], cells[1]] = True
+            out.update({f"{name}_counts": counts, f"{name}_hit_z_m": hz, f"{name}_known_free": free})
+        return self._replace(**out)
 
     def decayed(self, factor: float) -> "OccupancyGrid":
         """Every count scaled by `factor` in (0, 1]: old evidence fades unless new frames confirm it."""
@@ -235,21 +335,39 @@ class OccupancyGrid:
         return (self.origin_x_m, self.origin_y_m, self.origin_x_m + self.cols * self.resolution_m,
                 self.origin_y_m + self.rows * self.resolution_m)
 
-    @cached_property
-    def occupied_low(self) -> np.ndarray:
-        a = self.low_counts >= self.config.min_points_per_cell - 1e-6
+    def evidence(self, layer: str) -> np.ndarray:
+        """Cells whose points (or polygons) make them occupied, whatever is known about the rest."""
+        _check_layer(layer)
+        return getattr(self, f"{layer}_counts") >= self.config.min_points_per_cell - 1e-6
+
+    def unknown(self, layer: str) -> np.ndarray:
+        """Cells no ray has crossed and no point has hit in the layer (the exception mask aside)."""
+        _check_layer(layer)
+        return ~getattr(self, f"{layer}_seen")
+
+    def known_free(self, layer: str) -> np.ndarray:
+        _check_layer(layer)
+        return getattr(self, f"{layer}_known_free")
+
+    def _blocked(self, layer: str) -> np.ndarray:
+        a = self.evidence(layer)
+        if not self.config.unknown_is_free:
+            a = a | (self.unknown(layer) & ~self.known_free(layer))
         a.setflags(write=False)
         return a
+
+    @cached_property
+    def occupied_low(self) -> np.ndarray:
+        return self._blocked("low")
 
     @cached_property
     def occupied_high(self) -> np.ndarray:
-        a = self.high_counts >= self.config.min_points_per_cell - 1e-6
-        a.setflags(write=False)
-        return a
+        return self._blocked("high")
 
     def occupied(self, layer: str) -> np.ndarray:
-        if layer not in LAYERS:
-            raise ValueError(f"layer must be one of {LAYERS}, got {layer!r}")
+        """What the planner may not touch: the evidence, and unknown cells outside the exception mask unless
+        grid.unknown_is_free."""
+        _check_layer(layer)
         return self.occupied_low if layer == "low" else self.occupied_high
 
     def band(self, layer: str) -> tuple[float, float]:
@@ -261,5 +379,14 @@ class OccupancyGrid:
         return (self.origin_x_m + (j + 0.5) * self.resolution_m, self.origin_y_m + (i + 0.5) * self.resolution_m)
 
     def label_at(self, layer: str, i: int, j: int) -> str:
+        """What a cell holds, when the map knows: a polygon's label, "unknown" for a cell blocked only because
+        nothing has seen it, else ""."""
         k = int((self.low_labels if layer == "low" else self.high_labels)[i, j])
-        return self.labels[k] if k >= 0 else ""
+        if k >= 0:
+            return self.labels[k]
+        return "unknown" if self.occupied(layer)[i, j] and not self.evidence(layer)[i, j] else ""
+
+
+def _check_layer(layer: str) -> None:
+    if layer not in LAYERS:
+        raise ValueError(f"layer must be one of {LAYERS}, got {layer!r}")

@@ -6,6 +6,7 @@ process without seeing each other.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -16,10 +17,12 @@ from common.config import load_stage
 from common.errors import InputError
 from common.geometry import Pose2D
 from common.camera_mount import optical_from_link
+from common.range_sensor_config import RangeReading, RangeSensorsConfig
 from common.robot import CameraConfig, WheelchairConfig
 from sim.camera import DepthFrame, backproject, check_resolution, render_depth_m
 from sim.kinect_noise import ideal_depth, kinect_noise
 from sim.odometry import WheelOdometry
+from sim.range_sensors import RangeSensors, base_transform
 from sim.scene import Scene
 from sim.solids import Solid
 from sim.static_bodies import BodyTag, add_solid, build_static_world, owner_kinds
@@ -72,7 +75,8 @@ class World:
     Use as a context manager (or call `close()`)."""
 
     def __init__(self, scene: Scene, chair: WheelchairConfig | None = None, camera: CameraConfig | None = None,
-                 start: Pose2D | None = None, time_step_s: float = 1.0 / 240.0, camera_sees_chair: bool = False):
+                 start: Pose2D | None = None, time_step_s: float = 1.0 / 240.0, camera_sees_chair: bool = False,
+                 range_sensors: RangeSensorsConfig | None = None):
         _finite("World: time_step_s", time_step_s)
         # Up to 50 ms the chair still drives its commands (measured on a 0.5 m/s, 0.5 rad/s arc),
         # but odometry over 2 s drifts 3 cm at 50 ms against 0.2 mm at the default 1/240 s.
@@ -85,6 +89,8 @@ class World:
         # The camera is mounted behind the user; seeing its own chair would only hide the scene,
         # and perception would have to crop it again (a robot self-filter), so by default it does not.
         self.camera_sees_chair = bool(camera_sees_chair)
+        # The range sensors' config is read on first use, so a world that never asks costs nothing more.
+        self._range_config, self._ranges = range_sensors, None
         start = start if start is not None else scene.wheelchair_start.pose
         self.client = p.connect(p.DIRECT)
         if self.client < 0:
@@ -108,6 +114,9 @@ class World:
         self._steps = 0
         self.set_wheel_speeds(0.0, 0.0)
         l, r = self._wheel_angles()
+        # The encoders: the wheel angles as the odometry reads them. A fault injection may scale what
+        # they read (set_encoder_scale): a biased wheel radius, or wheels that slip.
+        self._wheels_seen, self._encoders, self._encoder_scale = (l, r), [l, r], (1.0, 1.0)
         self._odom = WheelOdometry(start, self.chair_config.wheel_radius_m, self.chair_config.track_m, l, r)
         # Contacts at the start pose are known before the first step.
         p.performCollisionDetection(physicsClientId=c)
@@ -151,7 +160,7 @@ class World:
         for _ in range(int(n)):
             p.stepSimulation(physicsClientId=c)
             self._steps += 1
-            self._odom.update(*self._wheel_angles())
+            self._odom.update(*self._read_encoders())
 
     # ----------------------------------------------------------------- driving
     def drive(self, v_mps: float, omega_radps: float) -> tuple[float, float]:
@@ -207,6 +216,8 @@ class World:
         self.set_wheel_speeds(0.0, 0.0)
         # Contacts at the new pose, without advancing time.
         p.performCollisionDetection(physicsClientId=c)
+        if self._ranges is not None:
+            self._ranges.forget()  # readings from the old pose no longer hold
         if reset_odometry:
             self.reset_odometry(pose)
 
@@ -215,7 +226,24 @@ class World:
         return self._odom.pose
 
     def reset_odometry(self, pose: Pose2D) -> None:
-        self._odom.reset(pose, *self._wheel_angles())
+        self._odom.reset(pose, *self._read_encoders())
+
+    def set_encoder_scale(self, left: float = 1.0, right: float = 1.0) -> None:
+        """From now on the encoders read each wheel's turning scaled by `left` / `right` (1: exact). A
+        wheel whose radius is 6 % larger than the odometry assumes reads as 1.06; wheels slipping by
+        30 % turn 1 / 0.7 as far as the chair moves."""
+        _finite("World.set_encoder_scale", left, right)
+        if left <= 0.0 or right <= 0.0:
+            raise InputError(f"World.set_encoder_scale: scales must be positive, got {left!r}, {right!r}")
+        self._encoder_scale = (float(left), float(right))
+
+    def _read_encoders(self) -> tuple[float, float]:
+        l, r = self._wheel_angles()
+        (l0, r0), (sl, sr) = self._wheels_seen, self._encoder_scale
+        self._wheels_seen = (l, r)
+        self._encoders[0] += (l - l0) * sl
+        self._encoders[1] += (r - r0) * sr
+        return self._encoders[0], self._encoders[1]
 
     # ----------------------------------------------------------------- bodies added while running
     def add_solid(self, solid: Solid, kind: str = "obstacle") -> int:
@@ -251,6 +279,20 @@ class World:
         p.removeBody(body_id, physicsClientId=c)
         del self.tags[body_id]
         self._added.pop(body_id, None)
+        p.performCollisionDetection(physicsClientId=c)
+
+    def move_body(self, body_id: int, x_m: float, y_m: float, yaw_rad: float = 0.0) -> None:
+        """Put a body added by `add_solid` at (x, y, yaw) on the floor: a person walking, a chair pulled
+        out. Kinematic: the chair meets it as it stands at each step."""
+        if body_id not in self._added:
+            raise InputError(f"World.move_body: {body_id!r} is no body added by add_solid")
+        _finite("World.move_body", x_m, y_m, yaw_rad)
+        sd = self._added[body_id]
+        moved = dataclasses.replace(sd, center=(float(x_m), float(y_m), sd.center[2]), yaw_rad=float(yaw_rad))
+        c = self._live()
+        p.resetBasePositionAndOrientation(body_id, list(moved.center), p.getQuaternionFromEuler([0.0, 0.0, moved.yaw_rad]),
+                                          physicsClientId=c)
+        self._added[body_id] = moved
         p.performCollisionDetection(physicsClientId=c)
 
     @property
@@ -319,3 +361,15 @@ class World:
         for link, rgba in self._chair_visuals:
             colour = list(rgba) if alpha is None else [rgba[0], rgba[1], rgba[2], alpha]
             p.changeVisualShape(self.chair.body_id, link, rgbaColor=colour, physicsClientId=self.client)
+
+    # ----------------------------------------------------------------- range sensors
+    def range_readings(self, rng: np.random.Generator) -> tuple[RangeReading, ...]:
+        """The latest reading of every range sensor round the base (config/range_sensors.yaml), at the
+        chair's true pose: a new measurement, with noise and dropouts from `rng`, once a sensor period
+        has passed since the last one, else the last one again (`time_s` says when it was measured)."""
+        if not isinstance(rng, np.random.Generator):
+            raise InputError("World.range_readings: pass rng=np.random.default_rng(seed)")
+        c = self._live()
+        if self._ranges is None:
+            self._ranges = RangeSensors(self._range_config or load_stage(RangeSensorsConfig, "range_sensors"))
+        return self._ranges.latest(c, base_transform(c, self.chair.body_id), rng, self.sim_time_s)

@@ -31,6 +31,10 @@ class EpisodeConfig:
     floor_fit_max_offset_m: float = param(0.02, gt=0.0, doc="nor one this far above or below z = 0")
     floor_noise_sigmas: float = param(5.0, ge=0.0, doc="points under this many Kinect sigmas above the floor are floor")
     brake_decel_mps2: float = param(0.8, gt=0.0, doc="deceleration when an obstacle appears")
+    frame_min_valid_fraction: float = param(0.2, gt=0.0, le=1.0, doc="a frame with fewer valid pixels is a sensor fault")
+    frame_max_age_s: float = param(0.5, gt=0.0, le=10.0, doc="a frame older than this is a sensor fault (stale)")
+    sensor_fault_wait_s: float = param(3.0, ge=0.0, le=60.0, doc="after a fault the chair waits this long, stopped, "
+                                       "for a usable frame before it ends with sensor_fault")
     docked_position_tol_m: float = param(0.03, gt=0.0, doc="final pose error (odometry) that counts as arrived")
     docked_heading_tol_deg: float = param(2.0, gt=0.0)
     record_hz: float = param(10.0, gt=0.0, le=240.0, doc="rate of the recorded track")

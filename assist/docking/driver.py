@@ -13,7 +13,8 @@ from common.geometry import Pose2D
 
 @dataclass(frozen=True)
 class FollowResult:
-    status: str              # "done", "blocked", "switch" (the monitor handed over a new plan), "timeout", "cancelled"
+    status: str              # "done", "blocked", "fault" (the sensor failed), "switch" (the monitor handed over a new
+    #                          plan), "timeout", "cancelled"
     t_end_s: float           # sim time at the end
     final_error: tuple[float, float, float]  # along, cross, heading of the goal in the chair's (odometry) frame
     new_plan: object = None  # with "switch"
@@ -38,6 +39,7 @@ class Driver:
         self._events: list = []   # (sim time, fn(world)), due first
         self._tick = 0
         self.last_cmd = (0.0, 0.0)
+        self.on_tick: Callable[[], object] | None = None   # called at every control tick (the range sensors)
 
     def schedule(self, t_s: float, fn: Callable) -> None:
         """Run `fn(world)` at the first control tick at or after sim time `t_s` (e.g. put an obstacle in the
@@ -53,8 +55,10 @@ class Driver:
         return self.stop_at_s is not None and self.world.sim_time_s >= self.stop_at_s
 
     def apply(self, v: float, w: float, phase: str) -> None:
-        """One control tick: run what is due, command (v, w), step the world, record."""
+        """One control tick: run what is due, read the per-tick sensors, command (v, w), step the world, record."""
         self._run_due()
+        if self.on_tick is not None:
+            self.on_tick()
         self.world.drive(v, w)
         self.world.step(self.steps)
         self.last_cmd = (v, w)
@@ -81,16 +85,25 @@ class Driver:
         for _ in range(max(1, round(0.3 / self.dt))):  # let the chair come to rest
             self.apply(0.0, 0.0, phase)
 
+    def stop_wheels(self) -> None:
+        """Last resort, when the loop cannot go on: command zero wheel speed at once, without stepping
+        the world (the loop may be failing inside a step)."""
+        self.world.drive(0.0, 0.0)
+        self.last_cmd = (0.0, 0.0)
+
     def hold(self, seconds: float, phase: str) -> None:
         for _ in range(max(1, round(seconds / self.dt))):
             self.apply(0.0, 0.0, phase)
 
     def follow(self, traj, phase: str, monitor: Callable[[Pose2D, float], object] | None = None,
-               monitor_every_s: float = 0.5, settle_on_end: bool = True) -> FollowResult:
+               monitor_every_s: float = 0.5, settle_on_end: bool = True,
+               clear_ahead: Callable[[object, float, float], bool] | None = None) -> FollowResult:
         """Track `traj` (planning.types.Trajectory, odometry frame). `monitor(pose, t_traj)` is called
-        every `monitor_every_s`: "blocked" ends the follow (the caller brakes), a plan (anything with a
+        every `monitor_every_s`: "blocked" or "fault" ends the follow (the caller brakes), a plan (anything with a
         `.trajectory`) is handed back as "switch" without stopping, None goes on. A stop request
-        (`stop_at_s`) ends it as "cancelled" at the next tick, still moving (the caller brakes)."""
+        (`stop_at_s`) ends it as "cancelled" at the next tick, still moving (the caller brakes).
+        `clear_ahead(traj, t, v)`, checked at every tick: is the plan still free over the chair's
+        stopping distance? When not, the follow ends "blocked" at once (the caller brakes)."""
         ctrl = self.ctrl
         goal = Pose2D(float(traj.x_m[-1]), float(traj.y_m[-1]), float(traj.yaw_rad[-1]))
         t, next_check = 0.0, monitor_every_s
@@ -104,11 +117,13 @@ class Driver:
             if monitor is not None and t >= next_check:
                 next_check += monitor_every_s
                 verdict = monitor(pose, t)
-                if verdict == "blocked":
-                    return FollowResult("blocked", self.world.sim_time_s, tracking_errors(pose, _ref(goal)))
+                if verdict in ("blocked", "fault"):
+                    return FollowResult(verdict, self.world.sim_time_s, tracking_errors(pose, _ref(goal)))
                 if verdict is not None:
                     return FollowResult("switch", self.world.sim_time_s, tracking_errors(pose, _ref(goal)), verdict)
             s = traj.at_time(t)
+            if clear_ahead is not None and not clear_ahead(traj, t, s.v_mps):
+                return FollowResult("blocked", self.world.sim_time_s, tracking_errors(pose, _ref(goal)))
             v, w = kanayama(pose, Reference(s.x_m, s.y_m, s.yaw_rad, s.v_mps, s.omega_radps), ctrl)
             self.apply(v, w, phase)
             t += self.dt

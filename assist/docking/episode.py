@@ -1,18 +1,21 @@
 """One docking episode as an explicit state machine, wiring sim, perception and planning.
 
 perceive -> choose -> plan -> drive (re-perceiving; refine the dock pose once, at the staging pose)
--> final approach -> docked. Named outcomes: docked, no_location, planning_failed, blocked,
-timeout, cancelled, and misaligned (the approach ended outside the pose tolerance on every
-try). An obstacle on the remaining path stops the chair ("blocked"); blocked means it then found
+-> final approach -> confirm -> docked. Named outcomes: docked, no_location, planning_failed,
+blocked, timeout, cancelled, sensor_fault (the camera gave no usable frame for
+`sensor_fault_wait_s` while the chair stood braked), and misaligned (the approach ended outside
+the pose tolerance on every try, by odometry or by the re-perceived table edge). An obstacle on the remaining path stops the chair ("blocked"); blocked means it then found
 no way on. A failed approach retreats to the staging pose and tries again, up to `retries` times;
 after the last failure the chair is back at the staging pose, never half under a table (the
 retreat also runs after a time-out). A cancel request is checked at every control tick and
-brakes at once. Every contact of the chair (or its user) with anything but the floor is
+brakes at once; so does a sensor fault, found at the next look. Whatever fails inside the loop,
+the wheels are commanded to zero before the error goes on. Every contact of the chair (or its user) with anything but the floor is
 recorded and fails the episode.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass
@@ -21,8 +24,9 @@ from enum import Enum
 from assist.docking.candidate import Candidate, nearest
 from assist.docking.config import EpisodeConfig
 from assist.docking.record import EpisodeRecord
+from assist.docking.sensing import SensorFault
 from assist.docking.stages import DockingStages
-from common.geometry import Pose2D
+from common.geometry import Pose2D, angle_diff
 from planning.errors import NoPathFound, PlanningError
 from planning.straight import plan_straight
 
@@ -35,6 +39,7 @@ class Outcome(str, Enum):
     TIMEOUT = "timeout"
     CANCELLED = "cancelled"
     MISALIGNED = "misaligned"   # reached the dock but outside the pose tolerance after every retry
+    SENSOR_FAULT = "sensor_fault"
 
 
 class _End(Exception):
@@ -68,6 +73,7 @@ class Episode:
         self.cancel_at_s = cancel_at_s
         self.driver = stages.driver
         self.state = _State()
+        self._fault = ""                  # what the last failed look said
 
     def _check_cancel(self):
         if self.driver.stop_requested():
@@ -79,6 +85,48 @@ class Episode:
         if res.status == "cancelled":
             self._check_cancel()
         return res
+
+    def _look(self, full: bool = True) -> tuple:
+        """A look that survives a sensor fault (assist/docking/sensing.py frame_fault)."""
+        try:
+            return self.stages.perceive(full=full)
+        except SensorFault as e:
+            return self._ride_out(str(e), full)
+
+    def _ride_out(self, why: str, full: bool) -> tuple:
+        """The sensor failed: brake to a stop, then look again at the monitor rate while standing, up
+        to `sensor_fault_wait_s`; the locations of the first usable look, or the end (sensor_fault)."""
+        self.stages.note("sensor_fault", why)
+        self.driver.brake(self.cfg.brake_decel_mps2, "brake")
+        t_end = self.stages.now_s + self.cfg.sensor_fault_wait_s
+        while self.stages.now_s < t_end - 1e-9:
+            self.driver.hold(1.0 / self.cfg.monitor_hz, "wait_sensor")
+            self._check_cancel()
+            try:
+                cands = self.stages.perceive(full=full)
+            except SensorFault as e:
+                why = str(e)
+                continue
+            self.stages.note("sensor_ok", "a usable frame again")
+            return cands
+        raise _End(Outcome.SENSOR_FAULT, f"no usable frame within {self.cfg.sensor_fault_wait_s:g} s, stopped: {why}")
+
+    def _confirm_docked(self) -> tuple[bool, str]:
+        """Nav2's isDocked, without a marker: from the dock the chair perceives the table edge again
+        and checks its heading against the edge's normal. Perception measures the edge relative to
+        the camera, so odometry drift on the final approach shows here. Only the heading is checked:
+        from under the edge the camera sees too little of the top to place a box along it (13-17 cm
+        off on four shipped scenes) but finds its direction within 0.1 deg. Where no edge is found
+        again (a round top seen from under its rim), the odometry's judgement stands, and the log says so."""
+        c = self.state.chosen
+        hit = nearest(self._look(full=True), c.location, self.cfg.match_distance_m, math.radians(self.cfg.match_heading_deg))
+        if hit is None:
+            self.stages.note("dock_unconfirmed", "the edge was not found again from the dock: odometry's judgement")
+            return True, "docked (by odometry; the edge was not found again from the dock)"
+        err = math.degrees(angle_diff(hit.location.yaw_rad, self.stages.odometry().yaw_rad))
+        if abs(err) <= self.cfg.docked_heading_tol_deg:
+            return True, "docked"
+        return False, f"the table edge seen from the dock lies {err:+.1f} deg off the chair's heading"
 
     # ------------------------------------------------------------------ states
     def _choose(self, cands) -> list[Candidate]:
@@ -156,15 +204,19 @@ class Episode:
 
     def _monitor(self, plan_box: list):
         """Called by the driver while moving: merge fresh frames, refine at the staging pose, and
-        answer with "blocked", a new trajectory, or None to go on."""
+        answer with "blocked", "fault" (the sensor failed), a new trajectory, or None to go on."""
         def check(pose: Pose2D, t: float):
             traj = plan_box[0].trajectory
-            if self._refine_due(traj, t, pose):
-                plan = self._refine(traj, t)
-                if plan is not None:
-                    return plan
-            else:
-                self.stages.perceive(full=False)
+            try:
+                if self._refine_due(traj, t, pose):
+                    plan = self._refine(traj, t)
+                    if plan is not None:
+                        return plan
+                else:
+                    self.stages.perceive(full=False)
+            except SensorFault as e:
+                self._fault = str(e)
+                return "fault"
             k = traj.index_at(t)
             if self.stages.validity.first_invalid(traj.poses[k:]) >= 0:
                 return "blocked"
@@ -179,9 +231,19 @@ class Episode:
         stops = 0
         while True:
             res = self._follow(box[0].trajectory, "drive", monitor=self._monitor(box),
-                               monitor_every_s=1.0 / self.cfg.monitor_hz)
+                               monitor_every_s=1.0 / self.cfg.monitor_hz, clear_ahead=self.stages.clear_ahead)
             if res.status == "switch":
                 box[0] = res.new_plan
+                continue
+            if res.status == "fault":
+                self._ride_out(self._fault, full=True)
+                self.state.refined = False       # the refinement may have been the look that failed
+                try:
+                    box[0] = self.stages.plan(self.state.chosen)
+                    self.state.replans += 1
+                except PlanningError as e:
+                    self.stages.note("replan_failed", str(e))
+                    return res
                 continue
             if res.status != "blocked":
                 return res
@@ -194,7 +256,7 @@ class Episode:
                 self.stages.note("stopped_docked", "stopped within the docking tolerance of the dock pose")
                 return at_dock
             stops += 1
-            self.stages.perceive(full=True)
+            self._look(full=True)
             if stops > self.cfg.retries:
                 return res
             try:
@@ -247,7 +309,7 @@ class Episode:
         deadline = d.deadline_s
         d.deadline_s = max(deadline, self.stages.now_s + traj.duration_s + self.stages.stack.controller.settle_timeout_s + 1.0)
         try:
-            self._follow(traj, phase)
+            self._follow(traj, phase, clear_ahead=self.stages.clear_behind)
         finally:
             d.deadline_s = deadline
 
@@ -255,7 +317,7 @@ class Episode:
         t_wall = time.perf_counter()
         try:
             self.stages.note("perceive")
-            cands = self.stages.perceive(full=True)
+            cands = self._look(full=True)
             self.state.candidates, self.state.candidates_o2w = cands, self.stages.o2w()
             self.stages.note("choose", f"{len(cands)} location(s) perceived")
             ranked = self._choose(cands)
@@ -267,6 +329,9 @@ class Episode:
             outcome, why = e.outcome, e.why
             if outcome == Outcome.CANCELLED:
                 self.driver.brake(self.cfg.brake_decel_mps2, "brake")
+        except BaseException:
+            self.driver.stop_wheels()
+            raise
         self.stages.note(outcome.value, why)
         self.driver.record("end")
         return self._record(outcome, why, time.perf_counter() - t_wall)
@@ -295,12 +360,16 @@ class Episode:
                 self._retreat()
                 return Outcome.TIMEOUT, f"not docked within {self.cfg.timeout_s:g} s"
             if self.stages.is_docked(res):
-                return Outcome.DOCKED, "docked"
+                ok, why = self._confirm_docked()
+                if ok:
+                    return Outcome.DOCKED, why
+                res = dataclasses.replace(res, status="misaligned")
+                self.stages.note("not_docked", why)
             last = res.status
             self.stages.note("retry", f"approach ended {res.status}; final error "
                         f"{100 * math.hypot(*res.final_error[:2]):.1f} cm, {math.degrees(res.final_error[2]):.1f} deg")
             self._retreat()
             self.state.refined = False
-            self.stages.perceive(full=True)
+            self._look(full=True)
         return (Outcome.BLOCKED, "the path stayed blocked") if last == "blocked" else \
             (Outcome.MISALIGNED, f"not within {self.cfg.docked_position_tol_m * 100:g} cm after {self.state.tries} tries")

@@ -10,7 +10,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from assist.docking.candidate import Candidate
-from assist.docking.map_update import map_points
+from assist.docking.map_update import CameraRays, frame_evidence
+from common.errors import InputError
 from common.geometry import Pose2D
 from common.robot import CameraConfig, WheelchairConfig
 from perception.pipeline import perceive
@@ -22,13 +23,36 @@ from common.camera_mount import camera_pose_world
 class Percept:
     """What one look gave the loop, in the odometry frame: the docking locations, obstacle evidence
     for the map (points, or exact polygons from perfect perception), the table edges the frame
-    confirmed (None: perfect perception, which confirms everything) and the time perception took."""
+    confirmed (None: perfect perception, which confirms everything) and the time perception took.
+    For the map's free space: the frame's rays (assist/docking/map_update.py CameraRays: what they
+    pass through is free; None for a sensor without rays), or `sees_everything` (perfect perception:
+    what no polygon covers is free)."""
 
     candidates: tuple
     obstacle_points: np.ndarray | None = None
     obstacle_polygons: tuple = ()
     observed_edges: tuple | None = None
     perception_ms: float | None = None
+    rays: CameraRays | None = None
+    sees_everything: bool = False
+
+
+class SensorFault(Exception):
+    """The sensor gave nothing usable (empty, all NaN, too sparse or stale): the loop brakes first."""
+
+
+def frame_fault(frame, now_s: float, cfg) -> str | None:
+    """Why a depth frame cannot be used, or None. Too sparse: fewer valid pixels than
+    config/episode.yaml `frame_min_valid_fraction`; stale: older than `frame_max_age_s`."""
+    n = frame.depth_m.size
+    valid = int(np.count_nonzero(np.isfinite(frame.depth_m))) if n else 0
+    if n == 0 or valid == 0:
+        return "empty frame: no valid depth"
+    if valid < cfg.frame_min_valid_fraction * n:
+        return f"sparse frame: {valid} of {n} pixels valid (< {cfg.frame_min_valid_fraction:.0%})"
+    if now_s - frame.stamp_s > cfg.frame_max_age_s + 1e-9:
+        return f"stale frame: {now_s - frame.stamp_s:.2f} s old (> {cfg.frame_max_age_s:g} s)"
+    return None
 
 
 class CameraSensor:
@@ -43,10 +67,18 @@ class CameraSensor:
         t0 = time.perf_counter()
         frame = self.world.render(self.rng) if full else \
             self.world.render(self.rng, width_px=cfg.monitor_width_px, height_px=cfg.monitor_height_px)
-        result, cands, pts = perceive_in_odometry(frame, odom, cam, self.stack.perception, self.stack.chair, self.rng)
+        fault = frame_fault(frame, self.world.sim_time_s, cfg)
+        if fault is not None:
+            raise SensorFault(fault)
+        try:
+            result, cands, pts = perceive_in_odometry(frame, odom, cam, self.stack.perception, self.stack.chair, self.rng)
+        except InputError as e:
+            # A frame perception cannot use is a fault of the sensor in the loop, not bad input.
+            raise SensorFault(f"perception refused the frame: {e}") from None
         ms = (time.perf_counter() - t0) * 1e3
-        return Percept(cands, map_points(pts, camera_pose_world(odom, cam), cam, cfg), (),
-                       observed_segments(result), ms)
+        points, rays = frame_evidence(pts, np.isfinite(frame.depth_m), camera_pose_world(odom, cam), cam, cfg,
+                                      self.stack.planner.grid)
+        return Percept(cands, points, (), observed_segments(result), ms, rays=rays)
 
 
 def intrinsics_of(frame, cam: CameraConfig) -> CameraIntrinsics:

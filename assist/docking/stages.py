@@ -22,6 +22,7 @@ from assist.docking.controller import Reference, tracking_errors
 from assist.docking.driver import Driver, FollowResult
 from assist.docking.map_update import merge_percept
 from assist.docking.perturb import perturb_candidates
+from assist.docking.range_sensing import merge_nearest, range_speed_limit_mps
 from assist.docking.record import Track
 from assist.stack import Stack
 from common.geometry import Pose2D
@@ -51,9 +52,23 @@ class DockingStages:
                              stop_at_s=stop_at_s, truth_pose=truth_pose)
         for t_s, fn in events:
             self.driver.schedule(t_s, fn)
+        # The base range sensors: read at every control tick (each sensor at its own rate); they limit
+        # reversing, where the mast camera cannot see. Their rays are not merged into the map: a 27 deg
+        # cone places an echo only to within r tan(13.5 deg) across (0.24 m at 1 m), and in the shipped
+        # table_4_chairs (oracle, view 0, seed 2) such a phantom landed on the dock pose and blocked it.
+        # Their own generator leaves the camera's draws as they were.
+        self.range_rng = rng.spawn(1)[0]
+        self.ranges: tuple = ()                 # the latest readings, a dropout held against the one before
+        self._last_ranges: tuple = ()
+        self.driver.on_tick = self.sense_ranges
+        self.sense_ranges()                     # a first reading, for the first look's map
         odom = world.odometry()
         half = self.cfg.map_half_size_m
         bounds = (odom.x_m - half, odom.y_m - half, odom.x_m + half, odom.y_m + half)
+        # The map starts known free: the rays clear and mark it from there. Starting it unknown (the
+        # planner treats unknown as not free) leaves the camera's near blind zone beside and behind
+        # the staging pose unknown, and the first plan fails (table_4_chairs: the staging pose's
+        # backrest and base against unknown cells 0.6-0.7 m from the start).
         self._set_grid(OccupancyGrid.empty(bounds, stack.planner.grid))
         self.log: list = []               # (sim time, state, note)
         self.perception_ms: list = []
@@ -89,9 +104,24 @@ class DockingStages:
             self.perception_ms.append(p.perception_ms)
         self.observed_edges = p.observed_edges
         grid = merge_percept(self.grid, p)
+
         if grid is not self.grid:
             self._set_grid(grid)
         return perturb_candidates(p.candidates, self.cfg.location_error, self.stack.chair, self.rng)
+
+    def sense_ranges(self) -> tuple:
+        """Read the range sensors (World.range_readings); a new measurement limits reversing at once."""
+        new = self.world.range_readings(self.range_rng)
+        if new and (not self._last_ranges or new[0].time_s != self._last_ranges[0].time_s):
+            self.ranges, self._last_ranges = merge_nearest(self._last_ranges, new), new
+        return self.ranges
+
+    def reverse_clear(self, v_mps: float) -> bool:
+        """May the chair back up at `v_mps` (< 0)? The rear range sensors see what the mast camera
+        cannot: the speed must stop within the free travel they report."""
+        if v_mps >= 0.0 or not self.ranges:
+            return True
+        return abs(v_mps) <= range_speed_limit_mps(self.ranges, v_mps, self.stack.chair, self.cfg.brake_decel_mps2)
 
     def _set_grid(self, grid: OccupancyGrid) -> None:
         self.grid = grid
@@ -115,6 +145,20 @@ class DockingStages:
         self.track.planned.append(("plan", plan.trajectory.poses.copy()))
         self.track.planned_at.append((self.now_s, self.o2w()))
         return plan
+
+    def clear_ahead(self, traj, t_s: float, v_mps: float) -> bool:
+        """Is the plan free on the map over the chair's stopping distance from `t_s`: the time to brake
+        from `v_mps` at the braking limit, plus one control step? Checked at every control step, so a
+        map that changed between looks (the base range sensors) stops the chair in time."""
+        horizon_s = abs(v_mps) / self.cfg.brake_decel_mps2 + self.driver.dt
+        k0, k1 = traj.index_at(t_s), traj.index_at(t_s + horizon_s) + 1
+        poses = np.column_stack([traj.x_m[k0:k1], traj.y_m[k0:k1], traj.yaw_rad[k0:k1]])
+        return self.validity.first_invalid(poses) < 0 and self.reverse_clear(v_mps)
+
+    def clear_behind(self, traj, t_s: float, v_mps: float) -> bool:
+        """For backing out from under a table, where the map may hold noise under the chair's own
+        footprint: only the range sensors decide."""
+        return self.reverse_clear(v_mps)
 
     # ------------------------------------------------------------------ judge
     def result_here(self, c: Candidate) -> FollowResult:

@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from assist.evaluation.truth_match import seat_for
+from assist.evaluation.truth_match import seat_for, within_dock_tolerance
 from common.geometry import Pose2D, angle_diff
 
 
@@ -31,7 +31,7 @@ class SeenLocation:
 class EpisodeResult:
     outcome: str
     reason: str
-    success: bool                   # docked and no collision
+    success: bool                   # the truth's verdict: docked within tolerance of the true seat, no collision
     chosen: str | None              # candidate key
     chosen_location_world: Pose2D | None
     seat: str | None                # the oracle seat the chosen location stands for (assist/evaluation/truth_match.py)
@@ -79,10 +79,15 @@ def _driven(track) -> tuple[float, float]:
     return float(step.sum()), float(step[fwd < 0].sum())
 
 
-def episode_metrics(record, truth, chair, exact_validity_for=None) -> EpisodeResult:
+def episode_metrics(record, truth, stack, exact_validity_for=None) -> EpisodeResult:
     """The episode's figures against the ground truth. `exact_validity_for(poses)`: the footprint
     validity on the exact map covering the driven track (assist/evaluation/exact_map.py), for the
-    clearance; None leaves the clearance out."""
+    clearance; None leaves the clearance out.
+
+    `success` is the truth's verdict, never the chair's: it said docked, touched nothing, and its true
+    final pose lies within the docking tolerance of the true seat's exact dock pose
+    (truth_match.within_dock_tolerance)."""
+    chair = stack.chair
     track = record.track
     chosen_world = record.chosen_o2w.compose(record.chosen.location) \
         if record.chosen is not None and record.chosen_o2w is not None else None
@@ -103,7 +108,9 @@ def episode_metrics(record, truth, chair, exact_validity_for=None) -> EpisodeRes
     seen = tuple(SeenLocation(c.key, o2w.compose(c.location), c.status, c.confidence)
                  for c in record.candidates) if o2w is not None else ()
     return EpisodeResult(
-        outcome=record.outcome, reason=record.reason, success=record.outcome == "docked" and not track.contacts,
+        outcome=record.outcome, reason=record.reason,
+        success=record.outcome == "docked" and not track.contacts and ref is not None
+        and within_dock_tolerance(lat, lon, head, stack.episode, chair, stack.perception.box_depth_m),
         chosen=record.chosen.key if record.chosen else None, chosen_location_world=chosen_world,
         seat=ref.seat_id if ref else None, lateral_error_m=lat, longitudinal_error_m=lon, heading_error_deg=head,
         min_clearance_m=clearance, collisions=tuple(track.contacts), path_length_m=length, reverse_m=rev,

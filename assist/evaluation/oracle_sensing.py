@@ -15,7 +15,8 @@ from planning.occupancy import ObstaclePolygon
 class OracleSensor:
     """Stands in for the camera and perception: every call returns the true seats whose dock pose is
     free, and the solids not yet handed over (the scene's at the first call, then every solid added
-    to the world while running, World.add_solid, as soon as it is there), in the odometry frame."""
+    to the world while running, World.add_solid, as soon as it is there), in the odometry frame. It
+    sees everything: the map it feeds knows every cell, free where no solid stands."""
 
     def __init__(self, world, truth):
         self.world, self.truth = world, truth
@@ -32,7 +33,7 @@ class OracleSensor:
         w2o = odom_to_world(odom, true).inverse()
         obstacles = tuple(ObstaclePolygon(np.array([w2o.compose(Pose2D(x, y, 0)).as_tuple()[:2] for x, y in sd.footprint()]),
                                           sd.z_min, sd.z_max, f"{sd.owner} {sd.part}") for sd in solids)
-        return Percept(oracle_candidates(self.truth, odom, true), obstacle_polygons=obstacles)
+        return Percept(oracle_candidates(self.truth, odom, true), obstacle_polygons=obstacles, sees_everything=True)
 
 
 def oracle_candidates(truth, odom: Pose2D, true: Pose2D) -> tuple[Candidate, ...]:

@@ -9,17 +9,14 @@ import math
 from dataclasses import dataclass, field
 
 from assist.docking.candidate import odom_to_world
-from assist.evaluation.truth_match import seat_for
+from assist.evaluation.truth_match import seat_for, within_dock_tolerance
 from common.geometry import Pose2D, angle_diff
 
-# A user who lets go this far short of the dock pose still counts as docked: the footrest is then
-# 0.33 m under the edge instead of the 0.38 m of config/wheelchair.yaml's dock_insertion_m.
-SHORT_OF_DOCK_M = 0.05
 
 
 @dataclass(frozen=True)
 class SharedResult:
-    outcome: str                      # docked, stopped (the user let go short of a dock), no_location, timeout
+    outcome: str                      # docked, stopped (the user let go short of a dock), no_location, timeout, sensor_fault
     assisted: bool
     success: bool                     # docked at the intended seat (any seat for a user with no target), no collision
     intended_seat: str | None         # the seat the user heads for at the end (after any change of mind)
@@ -130,11 +127,7 @@ def _final_errors(record, aim, truth, chair, episode_cfg, box_depth_m):
         return outcome, None, None, None, None
     rel = final_true.relative_to(ref.dock)
     lat, lon, head = rel.y_m, rel.x_m, math.degrees(angle_diff(final_true.yaw_rad, ref.dock.yaw_rad))
-    # Docked: stopped square on the seat's approach line (the loop's docking tolerance) and no deeper
-    # than the paper's box, which perception checked free under the edge.
-    deepest = box_depth_m - chair.dock_insertion_m
-    if outcome == "stopped" and abs(lat) <= episode_cfg.docked_position_tol_m and -SHORT_OF_DOCK_M <= lon <= deepest \
-            and abs(head) <= episode_cfg.docked_heading_tol_deg:
+    if outcome == "stopped" and within_dock_tolerance(lat, lon, head, episode_cfg, chair, box_depth_m):
         outcome = "docked"
     return outcome, ref.seat_id, lat, lon, head
 

@@ -78,3 +78,19 @@ def seat_for(truth, location: Pose2D, chair: WheelchairConfig, tol_m: float = ED
     seats = [s for s in st.seats if s.side == side]
     seat = min(seats, key=lambda s: math.hypot(s.location.x_m - exact.x_m, s.location.y_m - exact.y_m), default=None)
     return SeatRef(seat.id if seat else None, st.id, where, exact, chair.dock_pose(exact), outside)
+
+
+# A chair that stops this far short of the dock pose still counts as docked: the footrest is then
+# 0.33 m under the edge instead of the 0.38 m of config/wheelchair.yaml's dock_insertion_m.
+SHORT_OF_DOCK_M = 0.05
+
+
+def within_dock_tolerance(lateral_m: float, longitudinal_m: float, heading_deg: float, episode_cfg,
+                          chair: WheelchairConfig, box_depth_m: float) -> bool:
+    """Is a true final pose docked? Square on the seat's approach line within the loop's docking
+    tolerance (config/episode.yaml), from SHORT_OF_DOCK_M short of the dock pose to no deeper than the
+    paper's box, which perception checked free under the edge."""
+    deepest = box_depth_m - chair.dock_insertion_m
+    return abs(lateral_m) <= episode_cfg.docked_position_tol_m and -SHORT_OF_DOCK_M <= longitudinal_m <= deepest \
+        and abs(heading_deg) <= episode_cfg.docked_heading_tol_deg
+

@@ -13,6 +13,9 @@ Besides:
 - the plan is kept while the chair stays near it (planning/replan.py) and redone otherwise;
 - with assistance, the blended command passes the safety filter (assist/docking/safety_filter.py):
   the user's share never drives the chair into what the map holds. The baseline has no filter;
+- a frame the camera cannot give (assist/docking/sensing.py frame_fault) brakes the chair to a stop
+  whatever the stick says; it goes on at the next usable frame, or ends as sensor_fault after
+  config/episode.yaml `sensor_fault_wait_s`;
 - the loop ends when the user is done (`finished`: a resting intermittent user is not) and the
   chair has been at rest for a second.
 It returns a SharedRecord; which true seats these were is the evaluation's business.
@@ -30,6 +33,7 @@ from assist.docking.candidate import nearest
 from assist.docking.controller import Reference, kanayama
 from assist.docking.location_memory import remember
 from assist.docking.safety_filter import filter_command
+from assist.docking.sensing import SensorFault
 from assist.docking.stages import DockingStages
 from assist.intent.belief import initial_belief
 from assist.intent.blend import BlendState, blend
@@ -79,6 +83,7 @@ class SharedLoop:
         self.effort = self.active_s = self.limited_s = 0.0
         self.n_plans = 0
         self.next_look_s = 1.0 / self.cfg.monitor_hz
+        self.fault_since_s = None       # since when the camera has given no usable frame
 
     def run(self) -> SharedRecord:
         t_wall = time.perf_counter()
@@ -89,7 +94,11 @@ class SharedLoop:
                                 wall_s=time.perf_counter() - t_wall, track=self.st.track)
         self.belief = initial_belief(self.free, self.intent.belief, self.intent.joystick)
         self.blend_state = BlendState(self.blend_cfg)
-        outcome = self._ticks()
+        try:
+            outcome = self._ticks()
+        except BaseException:
+            self.drv.stop_wheels()      # whatever failed, the wheels stop before the error goes on
+            raise
         return SharedRecord(
             outcome=outcome, assisted=self.assisted, start_locations=start, start_o2w=start_o2w,
             commitments=tuple(self.commitments), belief=tuple(self.samples), first_input_s=self.first_input_s,
@@ -117,8 +126,16 @@ class SharedLoop:
             if tgt is not None and self.belief.commit_serial != self.plan_serial:
                 self._commit(t, tgt, o2w)
             u, self.blend_state = blend(sample, self._robot_command(pose), self.belief, self.blend_state)
-            if self.assisted:
-                u, limited = filter_command(u, pose, self.st.validity, self.cfg.brake_decel_mps2, 1.0 / self.cfg.monitor_hz)
+            if self.fault_since_s is not None:
+                if t - self.fault_since_s >= self.cfg.sensor_fault_wait_s - 1e-9:
+                    self.drv.brake(self.cfg.brake_decel_mps2, "brake")
+                    return "sensor_fault"
+                u = self._braking(dt)
+            elif self.assisted:
+                # The rear range sensors guard reversing, where the mast camera has never looked.
+                ranges = self.st.ranges if u.v_mps < 0.0 else None
+                u, limited = filter_command(u, pose, self.st.validity, self.cfg.brake_decel_mps2, 1.0 / self.cfg.monitor_hz,
+                                            ranges=ranges, chair=self.st.stack.chair)
                 self.limited_s += dt if limited else 0.0
             self.drv.apply(u.v_mps, u.omega_radps, self.blend_state.phase)
             self._sample_belief(t, o2w)
@@ -134,7 +151,16 @@ class SharedLoop:
         there the camera sees only the near part of the top and its edge estimate degrades (as in the
         docking episode, which refines once there and then keeps that pose)."""
         self.next_look_s += 1.0 / self.cfg.monitor_hz
-        seen = usable_locations(self.st.perceive(full=False))
+        try:
+            seen = usable_locations(self.st.perceive(full=False))
+        except SensorFault as e:
+            if self.fault_since_s is None:
+                self.fault_since_s = self.st.now_s
+                self.st.note("sensor_fault", str(e))
+            return None
+        if self.fault_since_s is not None:
+            self.fault_since_s = None
+            self.st.note("sensor_ok", "a usable frame again")
         if self.plan_cand is not None and past_staging(pose, self.plan_cand, self.cfg.refine_window_m):
             return None
         stack, b = self.st.stack, self.intent.belief
@@ -142,6 +168,15 @@ class SharedLoop:
                              stack.perception.box_width_m, math.radians(b.match_heading_deg), self.misses,
                              MEMORY_MAX_MISSES, b.match_distance_m, MEMORY_REFINE_M, observed=self.st.observed_edges)
         return self.free
+
+    def _braking(self, dt: float) -> VelocityCommand:
+        """While the camera is out the chair brakes to a stop at the loop's braking deceleration,
+        keeping its curvature, whatever the stick says, and stands until a usable frame comes."""
+        v, w = self.drv.last_cmd
+        if abs(v) <= 1e-3:
+            return VelocityCommand(0.0, 0.0)
+        k = max(0.0, abs(v) - self.cfg.brake_decel_mps2 * dt) / abs(v)
+        return VelocityCommand(v * k, w * k)
 
     def _read_input(self, t: float, sample, dt: float) -> None:
         js = self.intent.joystick

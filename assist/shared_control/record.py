@@ -32,7 +32,7 @@ class Commitment:
 
 @dataclass(frozen=True)
 class SharedRecord:
-    outcome: str                     # stopped (the user is done and the chair at rest), timeout, no_location
+    outcome: str                     # stopped (the user is done and the chair at rest), timeout, no_location, sensor_fault
     assisted: bool
     start_locations: tuple = ()      # the usable locations of the first look (Candidate, odometry frame)
     start_o2w: Pose2D | None = None

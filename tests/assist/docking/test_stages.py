@@ -61,7 +61,7 @@ def test_metrics_come_from_the_record_and_the_truth_alone():
     chosen = Candidate("s0.0", "0", w2o.compose(seat.location), w2o.compose(seat.dock), w2o.compose(seat.staging),
                        "free", 1.0, "test")
     record = EpisodeRecord(outcome="docked", reason="docked", chosen=chosen, chosen_o2w=o2w, final_true=final)
-    r = episode_metrics(record, truth, STACK.chair)
+    r = episode_metrics(record, truth, STACK)
     assert r.success and r.seat == seat.id and r.chosen == "s0.0"
     assert abs(r.lateral_error_m - 0.01) < 1e-9 and abs(r.longitudinal_error_m + 0.004) < 1e-9
     assert abs(r.heading_error_deg - 1.0) < 1e-9
