@@ -238,11 +238,7 @@ class Episode:
             if res.status == "fault":
                 self._ride_out(self._fault, full=True)
                 self.state.refined = False       # the refinement may have been the look that failed
-                try:
-                    box[0] = self.stages.plan(self.state.chosen)
-                    self.state.replans += 1
-                except PlanningError as e:
-                    self.stages.note("replan_failed", str(e))
+                if not self._replan_into(box):
                     return res
                 continue
             if res.status != "blocked":
@@ -257,14 +253,18 @@ class Episode:
                 return at_dock
             stops += 1
             self._look(full=True)
-            if stops > self.cfg.retries:
+            if stops > self.cfg.retries or not self._replan_into(box):
                 return res
-            try:
-                box[0] = self.stages.plan(self.state.chosen)
-                self.state.replans += 1
-            except PlanningError as e:
-                self.stages.note("replan_failed", str(e))
-                return res
+
+    def _replan_into(self, box: list) -> bool:
+        """A new plan from here to the chosen location into `box`; False (logged) when there is none."""
+        try:
+            box[0] = self.stages.plan(self.state.chosen)
+        except PlanningError as e:
+            self.stages.note("replan_failed", str(e))
+            return False
+        self.state.replans += 1
+        return True
 
     def _on_approach_line(self) -> bool:
         """True when the chair stands between the staging pose and the dock (partly under the table)."""
