@@ -24,31 +24,29 @@ grid:
   # 6; a frame whose rays pass through what was seen in a cell, with no hit in or next to it, takes 1
   # away, so a cell seen solid is free after 5 such frames: 2.5 s of the 2 Hz monitor
   # (config/episode.yaml) after a person walked away. Measured over the 10 docking starts of desk,
-  # table_4_chairs, workbench and round_table_3_chairs (seed 0, 230 frames): of the 37,973 cells of the
-  # scenes' own solids that the map held occupied, 8 were ever cleared (all partial cells of chairs
-  # pushed under a table, whose seats the camera sees under; 78 cell-frames); taking 2 away (free after
-  # 3 frames) cleared 25, and OctoMap's default clamping (about 9 misses) would wait twice as long.
+  # table_4_chairs, workbench and round_table_3_chairs (seed 0, 230 frames):
+  # of the 37,973 cells of the scenes' own solids the map held occupied, 13 were ever cleared (101
+  # cell-frames: 9 partial cells of chair seats the camera sees under, 3 table-top cells, 1 wall cell);
+  # taking 2 away (free after 3 frames) cleared 43 (226 cell-frames). OctoMap's default clamping takes
+  # about 9 misses (3.5 / 0.4 in log-odds).
   max_points_per_cell: 6.0
   miss_points_per_frame: 1.0
-  # A cell next to one hit in the same frame is not cleared by that frame: rays pass through the free
-  # part of a cell that a leg or the edge of a seat only partly covers, while the solid's other cells
-  # are hit. Without it the same measurement cleared 90 cells of static solids (table tops, seats,
-  # legs, panels; 663 cell-frames), with it 8. A body that walked away is hit nowhere near its old cells.
+  # A cell within one cell of a hit in the same frame is not cleared by that frame: rays pass through
+  # the free part of a cell that a leg or a seat's edge only partly covers while the solid's other
+  # cells are hit, and a ray grazing a table top passes over the cell just before its own hit. Without
+  # it the same measurement cleared 171 cells of static solids (83 table-top, 75 seat; 1061
+  # cell-frames), with it 13. A body that walked away is hit nowhere near its old cells.
   hit_protects_cells: 1
-  # A ray passing a cell less than 2 cm under the highest hit seen there grazes that surface (the cells
-  # just before a hit on a table top, seen at 10-20 degrees: 2.5 cm of run drops 0.4-0.9 cm, and the top's
-  # highest hit lies up to 1 cm over the surface in Kinect noise at 3 m) and does not pass through it:
-  # with no margin the measurement above also cleared 3 table-top cells (11 in all, 88 cell-frames).
-  ray_graze_margin_m: 0.02
   # The camera's rays: every 4th column and 8th row of a 640 x 480 frame (every 2nd and 4th at the
-  # monitor's 320 x 240), so at the Kinect's 4 m range they lie 2.5 cm (a cell) apart across and 5 cm
-  # up and down (57 x 43 deg over the pixels). A cell in view is then crossed by a ray in every column
-  # of cells; along a ray the rows overlap, and the hits come from every pixel, not only the traced
-  # ones. On the first 640 x 480 frame of table_4_chairs, tracing every 8th row saw 10,638 cells in the
-  # low layer, every 4th 10,906 and every pixel of the 320 x 240 frame 10,990; every 16th row 10,252.
-  # Near the camera the rays crowd (a cell at 1 m is crossed by ~40), so rays off the coarser lattices
-  # start farther out (assist/docking/map_update.py lattice_start_m): 200,000 samples a frame instead
-  # of 667,000, 99.2 % of the cells seen, 18-24 ms per frame on this machine, quiet.
+  # monitor's 320 x 240), and its last row and column, so at the Kinect's 4 m range they lie 2.5 cm (a
+  # cell) apart across and 5 cm up and down (57 x 43 deg over the pixels). The hits come from every
+  # pixel; the rays only clear and mark cells seen. On the first 640 x 480 frame of table_4_chairs the
+  # low layer is seen in 10,289 cells (92 % of the 11,225 that rays to every pixel see; 88 % of the rest
+  # lie beyond 3 m, and 2 within 1 m); rows every 2.5 cm see 10,634 with twice the rays, every 10 cm
+  # 9,779. Near the camera the rays crowd (a cell at 1 m is crossed by ~40), so rays off the coarser
+  # lattices begin farther out (assist/docking/map_update.py lattice_start_m): 200,000 samples a frame
+  # rather than 667,000 for 99 % of the cells. 18-24 ms a frame on this machine when quiet, a median
+  # 35 ms in the loop with the machine's two cores shared four ways.
   ray_spacing_m: 0.025
   ray_row_spacing_m: 0.05
   # Space no sensor has seen is an obstacle to the planner and the safety filter (the mast camera sees

@@ -20,7 +20,8 @@ PlannerName = Literal["RRTConnect", "RRT", "RRTstar", "InformedRRTstar", "SORRTs
 
 @dataclass(frozen=True)
 class GridConfig:
-    """The 2.5-D obstacle grid: cell size and the height bands of its two layers."""
+    """The 2.5-D obstacle grid: cell size, the height bands of its two layers, how rays clear it and
+    whether space no sensor has seen is free."""
 
     resolution_m: float = param(0.025, gt=0.001, le=0.5, doc="cell side")
     floor_clearance_m: float = param(0.03, ge=0.0, le=0.3, doc="points lower than this are floor")
@@ -33,10 +34,8 @@ class GridConfig:
                                          "through it without a hit")
     hit_protects_cells: int = param(1, ge=0, le=10, doc="a cell within this many cells of one hit in the same "
                                     "frame is not cleared by that frame")
-    ray_graze_margin_m: float = param(0.02, ge=0.0, le=0.5, doc="a ray this close under a cell's highest hit "
-                                      "grazes it and does not pass through")
-    ray_spacing_m: float = param(0.025, gt=0.0, le=1.0, doc="a depth camera's rays are traced at most this far "
-                                 "apart across, at its maximum range")
+    ray_spacing_m: float = param(0.025, gt=0.0, le=1.0, doc="a depth camera's rays are traced this far apart "
+                                 "across at its maximum range (the nearest whole pixel stride)")
     ray_row_spacing_m: float = param(0.05, gt=0.0, le=1.0, doc="and this far apart up and down")
     unknown_is_free: bool = param(False, doc="true: cells no sensor has seen count as free (the map before "
                                   "issue #16); false: they are obstacles to the planner")

@@ -19,13 +19,14 @@ its meaning:
 
 - a cell hit this frame gains its points, clamped at `max_points_per_cell`;
 - a cell some ray passed *through what was seen in it* loses `miss_points_per_frame` (floored at 0),
-  unless it or a cell within `hit_protects_cells` was hit this frame. "Through" is 2.5-D: the ray's
-  height over the cell lies between the lowest and highest hit recorded there, less
-  `ray_graze_margin_m` at the top. A ray over a table top or under a chair seat says nothing about
-  them; a ray through where a standing person was clears it. The protection widens OctoMap's
-  "hit wins" by one cell: a cell only partly covered by a leg or a seat is passed through by rays
-  beside the part, while its neighbours on the same solid are hit in the same frame; a body that
-  walked away is hit nowhere near its old cells;
+  unless it or a cell within `hit_protects_cells` was hit this frame. "Through" is 2.5-D: the heights
+  the ray spans over the cell meet those between the lowest and the highest hit recorded there. A ray
+  over a table top or under a chair seat says nothing about them; a ray through where a standing
+  person was, or crossing the height of a box's top where the box stood, clears it. The protection
+  widens OctoMap's "hit wins" by one cell: a cell only partly covered by a leg or a seat is passed
+  through by rays beside the part while its neighbours on the same solid are hit in the same frame,
+  and a ray grazing a surface just before its own hit there passes a neighbour of that hit; a body
+  that walked away is hit nowhere near its old cells;
 - a cell crossed within the band by any ray, or hit, is seen (known) from then on.
 
 A cell is occupied while its count is at least `min_points_per_cell`, so a saturated cell is free
@@ -87,7 +88,7 @@ def _clip(O: np.ndarray, D: np.ndarray, box_lo, box_hi) -> tuple[np.ndarray, np.
     for ax in range(3):
         o, d = O[:, ax], D[:, ax]
         inside = (o >= box_lo[ax]) & (o <= box_hi[ax])
-        with np.errstate(divide="ignore", invalid="ignore"):
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             t1, t2 = (box_lo[ax] - o) / d, (box_hi[ax] - o) / d
         moving = d != 0
         ta = np.maximum(ta, np.where(moving, np.minimum(t1, t2), np.where(inside, -np.inf, np.inf)))
@@ -96,17 +97,19 @@ def _clip(O: np.ndarray, D: np.ndarray, box_lo, box_hi) -> tuple[np.ndarray, np.
 
 
 def trace_rays(O: np.ndarray, E: np.ndarray, hit: np.ndarray, x0: float, y0: float, res: float, rows: int,
-               cols: int, bands) -> tuple[np.ndarray, np.ndarray]:
-    """(cell, z) of every sample of every ray inside the grid and inside one of `bands` ((lo, hi) per layer,
-    contiguous and ascending): cell = layer * rows * cols + i * cols + j (int32), z the ray's height there
-    (float32). A hit ray's own end cell is left out: its end is the obstacle, not free space."""
+               cols: int, bands) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(cell, z, dz) of every sample of every ray inside the grid and inside one of `bands` ((lo, hi) per
+    layer, contiguous and ascending): cell = layer * rows * cols + i * cols + j (int32), z the ray's height
+    there and dz half the height it changes by from one sample to the next (float32), so that the ray spans
+    about z - dz to z + dz over the sample's cell. A hit ray's own end cell is left out (in both layers):
+    its end is the obstacle, not free space."""
     z_lo, z_hi = bands[0][0], bands[-1][1]
     splits = [np.float32(b[0]) for b in bands[1:]]
     D = E - O
     ta, tb = _clip(O, D, (x0, y0, z_lo), (x0 + cols * res, y0 + rows * res, z_hi))
     keep = tb > ta
     if not keep.any():
-        return np.zeros(0, np.int32), np.zeros(0, np.float32)
+        return np.zeros(0, np.int32), np.zeros(0, np.float32), np.zeros(0, np.float32)
     O, D, E, hit, ta, tb = O[keep], D[keep], E[keep], hit[keep], ta[keep], tb[keep]
     inv, f4 = 1.0 / res, np.float32
     # Samples per ray: one per cell along its major axis (x, y or height, in cell units).
@@ -118,8 +121,9 @@ def trace_rays(O: np.ndarray, E: np.ndarray, hit: np.ndarray, x0: float, y0: flo
     ox, oy, oz = ((O[:, 0] - x0) * inv).astype(f4), ((O[:, 1] - y0) * inv).astype(f4), O[:, 2].astype(f4)
     dx, dy, dz = (D[:, 0] * inv).astype(f4), (D[:, 1] * inv).astype(f4), D[:, 2].astype(f4)
     t0, dt = ta.astype(f4), ((tb - ta) / np.maximum(n - 1, 1)).astype(f4)
+    half = (0.5 * np.abs(D[:, 2]) * dt).astype(f4)
     order = np.argsort(n, kind="stable")       # similar lengths per block: little padding
-    cells, heights = [], []
+    cells, heights, spans = [], [], []
     for s in range(0, len(order), _BLOCK_RAYS):
         r = order[s:s + _BLOCK_RAYS]
         k = np.arange(int(n[r].max()), dtype=f4)
@@ -134,7 +138,8 @@ def trace_rays(O: np.ndarray, E: np.ndarray, hit: np.ndarray, x0: float, y0: flo
             c += (z >= sp).astype(np.int32) * (rows * cols)
         cells.append(c[ok])
         heights.append(z[ok])
-    return np.concatenate(cells), np.concatenate(heights)
+        spans.append(np.broadcast_to(half[r, None], ok.shape)[ok])
+    return np.concatenate(cells), np.concatenate(heights), np.concatenate(spans)
 
 
 def layer_of_heights(z: np.ndarray, bands) -> np.ndarray:
@@ -155,14 +160,15 @@ def frame_hits(cell: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray,
     return cells, count.astype(np.float32), np.minimum.reduceat(zz, first), np.maximum.reduceat(zz, first)
 
 
-def passes_through(cell: np.ndarray, z: np.ndarray, held: np.ndarray, hit_z: np.ndarray, margin_m: float) -> np.ndarray:
-    """Cells (flat indices, unique) that some sample (cell, z) of a ray passes through within what was seen
+def passes_through(cell: np.ndarray, z: np.ndarray, dz: np.ndarray, held: np.ndarray, hit_z: np.ndarray) -> np.ndarray:
+    """Cells (flat indices, unique) that some ray sample (cell, z +- dz) passes through within what was seen
     there: `held` (cells,) bool marks the cells holding evidence, `hit_z` (cells, 2) their lowest and highest
-    hit; through means from the lowest hit up to the highest less `margin_m` (a ray grazing a surface's top
-    is not through it)."""
+    hit. Through: the heights the ray spans over the cell meet those from the lowest hit to the highest. A
+    ray crossing a surface seen at one height only (a box's top seen from above), in the cell where it
+    crosses that height, is through it; one passing over it or under it is not."""
     cand = held[cell]                          # few cells hold evidence: test those samples only
-    c, zc = cell[cand], z[cand]
-    through = (zc >= hit_z[c, 0]) & (zc <= hit_z[c, 1] - np.float32(margin_m))
+    c, zc, dc = cell[cand], z[cand], dz[cand]
+    through = (zc + dc >= hit_z[c, 0]) & (zc - dc <= hit_z[c, 1])
     return np.unique(c[through])
 
 

@@ -90,10 +90,10 @@ def cells_overlapping_polygon(poly: np.ndarray, x0: float, y0: float, res: float
     """
     h = res / 2.0
     lo, hi = poly.min(0), poly.max(0)
-    j0 = max(0, int(math.floor((lo[0] - x0) / res)))
-    j1 = min(cols - 1, int(math.floor((hi[0] - x0) / res)))
-    i0 = max(0, int(math.floor((lo[1] - y0) / res)))
-    i1 = min(rows - 1, int(math.floor((hi[1] - y0) / res)))
+    j0 = max(0, int(math.floor((lo[0] + tol - x0) / res)))
+    j1 = min(cols - 1, int(math.floor((hi[0] - tol - x0) / res)))
+    i0 = max(0, int(math.floor((lo[1] + tol - y0) / res)))
+    i1 = min(rows - 1, int(math.floor((hi[1] - tol - y0) / res)))
     if j1 < j0 or i1 < i0:
         return np.zeros(0, int), np.zeros(0, int)
     jj, ii = np.meshgrid(np.arange(j0, j1 + 1), np.arange(i0, i1 + 1))
@@ -116,6 +116,8 @@ def cells_overlapping_polygon(poly: np.ndarray, x0: float, y0: float, res: float
 
 @dataclass(frozen=True, eq=False)
 class OccupancyGrid:
+    """A value: every `with_*` returns a new grid and leaves this one as it was (module docstring)."""
+
     origin_x_m: float
     origin_y_m: float
     resolution_m: float
@@ -226,11 +228,11 @@ class OccupancyGrid:
         hz = np.concatenate([getattr(self, f"{name}_hit_z_m").reshape(n, 2) for name in LAYERS])
         passed = np.zeros(0, np.int64)
         if rays is not None:
-            cell, z = trace_rays(*rays, self.origin_x_m, self.origin_y_m, self.resolution_m, self.rows, self.cols,
-                                 [self.band(name) for name in LAYERS])
+            cell, z, dz = trace_rays(*rays, self.origin_x_m, self.origin_y_m, self.resolution_m, self.rows, self.cols,
+                                     [self.band(name) for name in LAYERS])
             seen[cell] = True
             held = np.concatenate([getattr(self, f"{name}_counts").ravel() > 0 for name in LAYERS])
-            passed = passes_through(cell, z, held, hz, cfg.ray_graze_margin_m)
+            passed = passes_through(cell, z, dz, held, hz)
         out = {}
         for k, name in enumerate(LAYERS):
             cells, count, zmin, zmax = hits[name]

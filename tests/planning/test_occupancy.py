@@ -1,3 +1,4 @@
+import dataclasses
 import math
 
 import numpy as np
@@ -115,3 +116,49 @@ def test_bad_inputs_say_what_is_wrong():
 
 def test_bounds_around_adds_margin():
     assert bounds_around([(0, 0), (2, 1)], 0.5) == pytest.approx((-0.5, -0.5, 2.5, 1.5))
+
+
+# ------------------------------------------------------------------ free, occupied and unknown (issue #16)
+def test_an_unseen_map_blocks_everything_until_seen_and_an_empty_or_exact_map_knows_every_cell():
+    unseen = OccupancyGrid.unseen((0, 0, 2, 2), CFG)
+    assert unseen.unknown("low").all() and unseen.occupied("low").all() and unseen.occupied("high").all()
+    assert not unseen.evidence("low").any()
+    assert unseen.label_at("low", 3, 3) == "unknown"
+    free = dataclasses.replace(unseen, config=dataclasses.replace(CFG, unknown_is_free=True))
+    assert not free.occupied("low").any()
+    # `empty` and maps of exact polygons are what they always were: seen everywhere, free but the polygons.
+    assert not OccupancyGrid.empty((0, 0, 2, 2), CFG).unknown("low").any()
+    g = grid_of([box(2.0, 2.0, 0.5, 0.25, z1=0.5)])
+    for layer in ("low", "high"):
+        assert not g.unknown(layer).any() and np.array_equal(g.occupied(layer), g.evidence(layer))
+    assert g.occupied("low").sum() == 200 and not g.occupied("high").any()
+
+
+def test_known_free_cells_are_the_closed_squares_a_polygon_touches_and_evidence_still_wins():
+    g = OccupancyGrid.unseen((0, 0, 2, 2), CFG).with_points(np.array([[0.51, 0.51, 0.3]] * 2))
+    square = np.array([[0.5, 0.5], [1.0, 0.5], [1.0, 1.0], [0.5, 1.0]])    # on grid lines: 20 x 20 cells
+    k = g.with_known_free([square], ("low",))
+    kf = k.known_free("low")
+    ii, jj = np.nonzero(kf)
+    assert (ii.min(), ii.max(), jj.min(), jj.max()) == (19, 40, 19, 40)       # touching neighbours count
+    assert not k.known_free("high").any()
+    assert k.occupied("low")[20, 20]                                          # the points there still block
+    assert not k.occupied("low")[30, 30] and k.occupied("high")[30, 30]       # free in LOW only
+    assert k.unknown("low")[30, 30]                                           # known free is not seen
+
+
+def test_cleared_cells_are_emptied_and_known_free_and_seen_everywhere_knows_all():
+    g = OccupancyGrid.unseen((0, 0, 2, 2), CFG).with_points(np.array([[0.51, 0.51, 0.3]] * 3 + [[0.51, 0.51, 0.9]] * 3))
+    c = g.cleared((np.array([20]), np.array([20])), (np.array([20]), np.array([20])))
+    for layer in ("low", "high"):
+        assert g.occupied(layer)[20, 20] and not c.occupied(layer)[20, 20] and c.known_free(layer)[20, 20]
+        assert c.occupied(layer)[21, 21]                                       # still unknown
+    s = g.seen_everywhere()
+    assert s.occupied("low")[20, 20] and s.occupied("low").sum() == 1 and s.occupied("high").sum() == 1
+
+
+def test_points_clamp_at_the_configured_maximum_and_record_their_heights():
+    g = OccupancyGrid.empty((0, 0, 1, 1), CFG).with_points(np.array([[0.51, 0.51, z] for z in np.linspace(0.1, 0.5, 40)]))
+    assert g.low_counts[20, 20] == CFG.max_points_per_cell
+    assert g.low_hit_z_m[20, 20] == pytest.approx((0.1, 0.5))
+    assert np.isinf(g.low_hit_z_m[0, 0]).all()

@@ -182,3 +182,35 @@ def test_edge_span_reaches_the_straight_edges_ends_or_the_round_tops_radius():
     assert lo == pytest.approx(-0.5) and hi == pytest.approx(2.5)     # 2.5 m of top to the left (-x)
     circle = Edge(0, "circle", (1.0, 0.0), (1.0, 0.0), 2 * math.pi * 0.75, 1.0, False)
     assert edge_span(Pose2D(0.0, -0.75, math.pi / 2), SimpleNamespace(radius_m=0.75), circle) == (-0.75, 0.75)
+
+
+def test_the_camera_sensor_hands_the_map_its_rays_and_the_map_sees_ahead_only():
+    """A rendered desk frame: the percept carries the camera (odometry frame) and rays to every 4th column
+    and 8th row with a return, hits where the points are obstacles; merged into a map that has seen nothing,
+    the floor ahead is free, the desk's front is occupied, and behind the chair nothing is known."""
+    from assist.docking.map_update import merge_percept
+    from assist.docking.sensing import CameraSensor
+    from common.camera_mount import camera_pose_world
+    from planning.occupancy import OccupancyGrid
+    from sim.scene import load_scene
+    from sim.world import World
+    scene = load_scene("desk")
+    start = scene.start_pose()
+    with World(scene, STACK.chair, STACK.camera, start=start, time_step_s=EP.sim_time_step_s) as world:
+        p = CameraSensor(world, STACK, np.random.default_rng(0)).perceive(world.odometry(), full=True)
+    r = p.rays
+    T = camera_pose_world(start, STACK.camera)
+    assert np.allclose(r.camera_m[:2], T[:2, 3]) and abs(r.camera_m[2] - T[2, 3]) < EP.floor_fit_max_offset_m
+    assert 3000 < len(r.hit) <= 80 * 160 and r.hit.any() and not r.hit.all()
+    assert np.all(np.isfinite(r.ends_m)) and len(p.obstacle_points) > r.hit.sum()
+    half = EP.map_half_size_m
+    g = OccupancyGrid.unseen((start.x_m - half, start.y_m - half, start.x_m + half, start.y_m + half), STACK.planner.grid)
+    g = merge_percept(g, p)
+    def state(d):
+        """(unknown, occupied) in the low layer `d` metres ahead of the axle."""
+        q = start.advanced(d)
+        i, j = int((q.y_m - g.origin_y_m) / g.resolution_m), int((q.x_m - g.origin_x_m) / g.resolution_m)
+        return g.unknown("low")[i, j], g.occupied("low")[i, j]
+    assert state(1.0) == (False, False)              # the floor 1 m ahead of the axle: seen free
+    assert state(-1.0) == (True, True)               # behind the chair: unknown, so not free
+    assert g.evidence("high").sum() > 500            # the desk top
