@@ -270,13 +270,7 @@ def scene_figure(scene: Scene, truth, chair: WheelchairConfig, camera: CameraCon
     draw_wheelchair(ax, chair, base)
     draw_frustum(ax, frame.T_world_camera, camera)
     extra = [wheelchair_outline(chair, base)] + [np.array([s.staging.xy]) for s in truth.seats]
-    x0, x1, y0, y1 = scene_limits(scene, extra)
-    ax.set_xlim(x0, x1)
-    ax.set_ylim(y0, y1)
-    ax.set_aspect("equal")
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    ax.grid(True, lw=0.3, alpha=0.5)
+    topdown_axes(ax, scene_limits(scene, extra))
     unseen = sum(1 for s in truth.seats if s.unobserved)
     n = len(truth.seats)
     ax.set_title(f"{scene.name}: {n} seat{'' if n == 1 else 's'} ({unseen} unseen), view {view_name}", fontsize=10)
@@ -301,3 +295,16 @@ def scene_figure(scene: Scene, truth, chair: WheelchairConfig, camera: CameraCon
     handles = legend_handles(scene) + [Patch(facecolor=NO_RETURN_COLOUR, edgecolor="#888888", label="no return (depth)")]
     fig.legend(handles=handles, loc="outside lower center", ncol=min(7, len(handles)), fontsize=7.5, frameon=False)
     return fig
+
+
+def topdown_axes(ax, limits: tuple) -> None:
+    """Frame `ax` over `limits` (x0, x1, y0, y1) in metres, one metre as long on both axes, with a
+    light grid: what every top-down picture shares."""
+    x0, x1, y0, y1 = limits
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.grid(True, lw=0.3, alpha=0.5)
+

@@ -17,13 +17,13 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import FancyArrow, Patch, Polygon
 
-from assist.draw.axes import topdown_axes
 from assist.draw.episode_track import (footprint_indices, odom_poses, phase_runs, planned_world, signed_speeds,
                                        split_by_gear, start_pose, true_poses)
 from assist.outputs import output_file, save_figure
 from common.geometry import Pose2D, oriented_box_corners, transform_points_2d
 from common.robot import WheelchairConfig
-from sim.draw_scene import CHAIR_COLOUR, DOCK_COLOUR, SEAT_COLOUR, draw_furniture, scene_limits, wheelchair_outline
+from sim.draw_scene import (CHAIR_COLOUR, DOCK_COLOUR, SEAT_COLOUR, draw_furniture, scene_limits, topdown_axes,
+                             wheelchair_outline)
 from sim.scene import Scene
 
 TRUE_COLOUR = "#1f4e79"

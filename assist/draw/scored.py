@@ -15,11 +15,10 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, Polygon
 
-from assist.draw.axes import topdown_axes
 from assist.evaluation.scene_diagnosis import detection_box
 from common.geometry import oriented_box_corners
 from sim.camera import TINY_PIXEL_OFFSET_U, TINY_PIXEL_OFFSET_V
-from sim.draw_scene import (draw_depth, draw_frustum, draw_furniture, draw_truth, draw_wheelchair, legend_handles,
+from sim.draw_scene import (draw_depth, draw_frustum, draw_furniture, draw_truth, draw_wheelchair, legend_handles, topdown_axes,
                             project_box_edges, scene_limits, seat_box_corners, wheelchair_outline)
 
 VERDICT_COLOURS = {"tp": "#00a651", "fp": "#e41a1c", "duplicate": "#984ea3", "unobserved": "#ff7f00"}
